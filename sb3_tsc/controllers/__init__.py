@@ -1,0 +1,26 @@
+"""Rule-based controllers: the Max Pressure benchmark, fixed time and random.
+
+A controller reads the environment's public state (queues, turning proportions, stage timers)
+and returns one stage request per agent; the environment applies the same min/max green and
+yellow rules to every controller.
+"""
+
+from sb3_tsc.controllers.base import Controller
+from sb3_tsc.controllers.fixed_time import FixedTime
+from sb3_tsc.controllers.max_pressure import MaxPressure
+from sb3_tsc.controllers.random_stage import RandomStage
+from sb3_tsc.errors import ConfigError
+
+CONTROLLERS = {"max-pressure": MaxPressure, "fixed-time": FixedTime, "random": RandomStage}
+
+
+def make_controller(name: str, **kwargs) -> Controller:
+    """Build a controller by its CLI name."""
+    try:
+        cls = CONTROLLERS[name]
+    except KeyError:
+        raise ConfigError(f"unknown controller '{name}'; choose one of {', '.join(CONTROLLERS)}") from None
+    return cls(**kwargs)
+
+
+__all__ = ["Controller", "MaxPressure", "FixedTime", "RandomStage", "CONTROLLERS", "make_controller"]

@@ -1,0 +1,71 @@
+"""Max Pressure control (Varaiya 2013, in the notation of thesis equations 5.1 to 5.3).
+
+For a movement from incoming edge l to outgoing edge m,
+
+    w(l, m) = q(l, m) - sum_{n in O_m} p(m, n) q(m, n)                         (5.1)
+
+with movement queues q(l, m) = q_l p(l, m): the halting vehicles of edge l within the detection
+range, split by the measured turning proportion p(l, m). When m does not enter another
+controlled light its movements are unknown and the downstream term is m's own queue. A stage's
+pressure is
+
+    gamma(sigma) = sum_{(l, m) in sigma} w(l, m) s(l, m)                       (5.2)
+
+and every light requests the stage of highest pressure (5.3); ties keep the current stage.
+Saturation flows are ``saturation_flow_veh_h_per_lane`` times the lanes of the incoming edge,
+the same for every movement of an approach: the thesis's assumption that shared straight/turn
+lanes have about the same saturation flow. On the grid, where both approaches have two lanes
+and the downstream terms of the two stages are the same, this reduces to longest queue first.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class MaxPressure:
+    """Max Pressure controller.
+
+    Parameters
+    ----------
+    saturation_flow_veh_h_per_lane:
+        Saturation flow of one lane.
+    """
+
+    def __init__(self, saturation_flow_veh_h_per_lane: float = 1800.0) -> None:
+        self.saturation_flow_veh_h_per_lane = saturation_flow_veh_h_per_lane
+
+    def reset(self, env: Any) -> None:
+        return None
+
+    def stage_pressures(self, env: Any, agent: str) -> list[float]:
+        """Pressure of each stage of ``agent`` (equation 5.2)."""
+        spec = env.lights[agent]
+        queues = env.edge_queues
+        controlled_entries = env.controlled_edges
+
+        def downstream(m: str) -> float:
+            if m not in controlled_entries:
+                return queues.get(m, 0.0)
+            ratios = env.turn_proportions(m)
+            q_m = queues.get(m, 0.0)
+            return sum(p * (q_m * p) for p in ratios.values())
+
+        weights: dict[tuple[str, str], float] = {}
+        for l, m in spec.movements:
+            p_lm = env.turn_proportions(l).get(m, 0.0)
+            saturation = self.saturation_flow_veh_h_per_lane * len(spec.edge_lanes[l])
+            weights[(l, m)] = saturation * (queues.get(l, 0.0) * p_lm - downstream(m))
+        return [sum(weights[mv] for mv in spec.stage_movements(k)) for k in range(spec.n_stages)]
+
+    def choose(self, pressures: list[float], current: int, must_switch: bool) -> int:
+        """Stage of highest pressure; the current one wins ties; excluded when it must end."""
+        candidates = [k for k in range(len(pressures)) if not (must_switch and k == current)] or [current]
+        best = max(candidates, key=lambda k: (pressures[k], k == current))
+        return best
+
+    def act(self, env: Any) -> dict[str, int]:
+        requests = {}
+        for agent, timer in env.timers.items():
+            requests[agent] = self.choose(self.stage_pressures(env, agent), timer.stage, timer.must_switch)
+        return requests

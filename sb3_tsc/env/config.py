@@ -1,0 +1,107 @@
+"""Settings of the traffic-signal environment, validated once when created."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from sb3_tsc.env.signals import SignalTiming
+from sb3_tsc.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that shapes an episode of :class:`~sb3_tsc.env.TrafficSignalEnv`.
+
+    Parameters
+    ----------
+    timing:
+        Control step, yellow/all-red, minimum and maximum green (thesis: 5, 3, 10, 60 s).
+    episode_s:
+        Simulated seconds per episode, warm-up included (thesis: 20000).
+    warmup_s:
+        Seconds at the start of each episode under Max Pressure, before agents act and before
+        metrics are recorded (thesis: 300).
+    detection_range_m:
+        Sensing distance upstream of the stop line (thesis: 150).
+    vehicle_footprint_m:
+        Length plus standstill gap used to turn counts into occupancy and queue ratios
+        (thesis: 5 + 2 = 7 m).
+    max_depart_delay_s:
+        A vehicle that cannot enter the network within this many seconds of its departure time
+        is dropped and counted (SUMO's ``--max-depart-delay``). Keeps the insertion backlog, and so
+        the simulation cost, bounded when the demand exceeds what the entrances take. ``None``
+        keeps every vehicle waiting, at a cost that grows with the backlog.
+    time_to_teleport_s:
+        SUMO's jam teleport time; ``-1`` (default) disables teleports so that no vehicle skips a
+        queue. Teleports are counted either way.
+    fuel_density_g_per_l:
+        Converts SUMO's fuel output (mg/s) to ml/s. 745 g/l is a typical petrol density,
+        matching the default petrol emission class.
+    backend:
+        ``"libsumo"`` or ``"traci"``.
+    gui:
+        Watch the run in ``sumo-gui`` (forces TraCI).
+    seed:
+        Seed of the first episode; each later reset without a seed draws a new one from it.
+    program_id:
+        Traffic-light program whose green phases are the stages (default: each light's first).
+    sumo_args:
+        Extra SUMO command-line options.
+    """
+
+    timing: SignalTiming = field(default_factory=SignalTiming)
+    episode_s: float = 20000.0
+    warmup_s: float = 300.0
+    detection_range_m: float = 150.0
+    vehicle_footprint_m: float = 7.0
+    max_depart_delay_s: float | None = 120.0
+    time_to_teleport_s: float = -1.0
+    fuel_density_g_per_l: float = 745.0
+    backend: str = "libsumo"
+    gui: bool = False
+    seed: int = 0
+    program_id: str | None = None
+    sumo_args: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.episode_s <= 0:
+            raise ConfigError(f"episode_s={self.episode_s} is not positive; give a duration > 0 s")
+        if self.warmup_s < 0:
+            raise ConfigError(f"warmup_s={self.warmup_s} is negative; give 0 or more seconds")
+        if self.warmup_s + self.timing.control_step_s > self.episode_s:
+            raise ConfigError(
+                f"episode_s={self.episode_s} leaves no control step after the {self.warmup_s} s warm-up; "
+                "lengthen the episode or shorten the warm-up"
+            )
+        if self.detection_range_m <= 0 or self.vehicle_footprint_m <= 0:
+            raise ConfigError("detection_range_m and vehicle_footprint_m must be positive")
+        if self.max_depart_delay_s is not None and self.max_depart_delay_s < 0:
+            raise ConfigError(f"max_depart_delay_s={self.max_depart_delay_s} is negative; give seconds >= 0 or None")
+        if self.fuel_density_g_per_l <= 0:
+            raise ConfigError("fuel_density_g_per_l must be positive")
+        if self.gui and self.backend == "libsumo":
+            object.__setattr__(self, "backend", "traci")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["sumo_args"] = list(self.sumo_args)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "EnvConfig":
+        data = dict(data)
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"unknown env setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+        timing = data.pop("timing", {})
+        if isinstance(timing, dict):
+            tknown = set(SignalTiming.__dataclass_fields__)
+            bad = sorted(set(timing) - tknown)
+            if bad:
+                raise ConfigError(f"unknown timing setting(s) {', '.join(bad)}; valid: {', '.join(sorted(tknown))}")
+            timing = SignalTiming(**timing)
+        if "sumo_args" in data:
+            data["sumo_args"] = tuple(data["sumo_args"])
+        return cls(timing=timing, **data)

@@ -1,0 +1,368 @@
+"""The traffic-signal environment: one PettingZoo agent per traffic light.
+
+Data flow per control step: the agents' stage requests go through the timing rules
+(:mod:`sb3_tsc.env.signals`), SUMO runs for one control step with yellow inserted where a light
+switches, then :class:`~sb3_tsc.env.measurement.NetworkProbe` reads the sensors and the env turns
+the reading into observations, rewards and network metrics.
+
+Observation of agent i (thesis 4.1.1), ``2 |lanes| + |stages| + 1`` values in [0, 1]:
+for each incoming lane, occupancy ratio ``min(1, 7 m * vehicles / 150 m)``; then for each lane the
+queue ratio ``min(1, 7 m * halting / 150 m)``; the one-hot of the active stage; the stage's elapsed
+time over the maximum green. Lanes are in the order of the light's controlled links.
+
+Reward of agent i: ``r_t = W_{t-1} - W_t`` where ``W_t`` is the waiting time accumulated inside
+i's detection zone by the vehicles there at step t (seconds below 0.1 m/s). The thesis writes
+the difference the other way round; with this sign more reward means less waiting. A vehicle
+that leaves the zone takes its waiting with it, so clearing a queue is rewarded.
+"""
+
+from __future__ import annotations
+
+import functools
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from sb3_tsc.env.config import EnvConfig
+from sb3_tsc.env.measurement import NetworkProbe, Snapshot
+from sb3_tsc.env.signals import StageTimer, transition_states
+from sb3_tsc.env.simulation import Simulation
+from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
+from sb3_tsc.errors import ConfigError, EpisodeError
+
+
+class TrafficSignalEnv(ParallelEnv):
+    """PettingZoo ``ParallelEnv`` over a SUMO network; agent ids are traffic-light ids.
+
+    Parameters
+    ----------
+    scenario:
+        Where the SUMO inputs come from: a ``GridScenario`` (default: the thesis grid on the test
+        demand) or a ``FileScenario``.
+    config:
+        Episode, timing and SUMO settings.
+    work_dir:
+        Folder for generated inputs and SUMO's trip output; a temporary folder by default.
+    warmup_controller:
+        Controller run during the warm-up; default Max Pressure.
+    """
+
+    metadata = {"name": "sb3_tsc_traffic_signals_v0", "render_modes": ["human"], "is_parallelizable": True}
+
+    def __init__(
+        self,
+        scenario: Any = None,
+        config: EnvConfig | None = None,
+        work_dir: str | Path | None = None,
+        warmup_controller: Any = None,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        from sb3_tsc.scenario import GridScenario
+
+        self.config = config or EnvConfig()
+        self.scenario = scenario if scenario is not None else GridScenario()
+        if render_mode not in (None, "human"):
+            raise ConfigError(f"render_mode '{render_mode}' is not supported; use None or 'human' (sumo-gui)")
+        self.render_mode = render_mode
+        gui = self.config.gui or render_mode == "human"
+        self._tmp = None
+        if work_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="sb3_tsc_")
+            work_dir = self._tmp.name
+        self.work_dir = Path(work_dir)
+        self.work_dir.mkdir(parents=True, exist_ok=True)
+        self.inputs = self.scenario.materialise(self.work_dir, self.config.episode_s)
+        self.lights: dict[str, TrafficLightSpec] = read_traffic_lights(self.inputs.net_file, self.config.program_id)
+        self.possible_agents = list(self.lights)
+        self.agents: list[str] = []
+        self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
+        self.sim = Simulation("traci" if gui else self.config.backend, gui=gui)
+        self.tripinfo_file = self.work_dir / "tripinfo.xml"
+
+        # sensed lanes: every lane entering or leaving a light
+        lanes: list[str] = []
+        lengths: dict[str, float] = {}
+        for spec in self.lights.values():
+            for edge in (*spec.incoming_edges, *spec.outgoing_edges):
+                for lane in spec.edge_lanes[edge]:
+                    if lane not in lengths:
+                        lanes.append(lane)
+                        lengths[lane] = spec.lane_lengths_m[lane]
+        self.probe = NetworkProbe(lanes, lengths, self.config.detection_range_m)
+        idx = self.probe.index
+        self._agent_lane_idx = {a: np.array([idx[l] for l in s.incoming_lanes]) for a, s in self.lights.items()}
+        self._edge_lane_idx = {
+            e: np.array([idx[l] for l in s.edge_lanes[e]])
+            for s in self.lights.values()
+            for e in (*s.incoming_edges, *s.outgoing_edges)
+        }
+        self._lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
+        self._movements = {m for s in self.lights.values() for m in s.movements}
+        self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
+        """Edges that enter a controlled light (their turning proportions are measured)."""
+        self._transitions = {
+            a: {
+                (i, j): transition_states(s.stages[i], s.stages[j])
+                for i in range(s.n_stages)
+                for j in range(s.n_stages)
+                if i != j
+            }
+            for a, s in self.lights.items()
+        }
+        if warmup_controller is None:
+            from sb3_tsc.controllers.max_pressure import MaxPressure
+
+            warmup_controller = MaxPressure()
+        self.warmup_controller = warmup_controller
+        self._rng = np.random.default_rng(self.config.seed)
+        self._episode_seed: int | None = None
+        self.timers: dict[str, StageTimer] = {}
+        self.snapshot: Snapshot | None = None
+        self.step_metrics: dict[str, float] = {}
+        self.edge_queues: dict[str, float] = {}
+        self._turn_counts: dict[tuple[str, str], float] = {}
+        self._last_edge: dict[str, str] = {}
+        self._zone_entry: dict[str, tuple[str, float]] = {}
+        self._zone_wait: dict[str, float] = {}
+        self._finished = False
+
+    # -- spaces -----------------------------------------------------------------------------------
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        spec = self._spec(agent)
+        size = 2 * len(spec.incoming_lanes) + spec.n_stages + 1
+        return gymnasium.spaces.Box(low=0.0, high=1.0, shape=(size,), dtype=np.float32)
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
+        return gymnasium.spaces.Discrete(self._spec(agent).n_stages)
+
+    def _spec(self, agent: str) -> TrafficLightSpec:
+        try:
+            return self.lights[agent]
+        except KeyError:
+            raise ConfigError(f"unknown agent '{agent}'; agents are the traffic lights {self.possible_agents}") from None
+
+    # -- episode ----------------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self.snapshot.time_s if self.snapshot is not None else 0.0
+
+    @property
+    def episode_seed(self) -> int | None:
+        """SUMO seed of the current episode."""
+        return self._episode_seed
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self._episode_seed = int(self._rng.integers(0, 2**31 - 1))
+        api = self.sim.start(self._sumo_args(self._episode_seed))
+        self.probe.attach(api)
+        self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
+        for a, s in self.lights.items():
+            api.trafficlight.setRedYellowGreenState(a, s.stages[0])
+        self._turn_counts = {m: 1.0 for m in self._movements}  # uniform prior until vehicles are seen
+        self._last_edge = {}
+        self._zone_entry = {}
+        self._zone_wait = {a: 0.0 for a in self.possible_agents}
+        self._finished = False
+        self.agents = list(self.possible_agents)
+        self._read()
+        self.warmup_controller.reset(self)
+        while self.time_s + 1e-9 < self.config.warmup_s:
+            self._advance(self.warmup_controller.act(self))
+            self._read()
+        obs = {a: self._observe(a) for a in self.agents}
+        infos = {a: self._info(a, 0.0) for a in self.agents}
+        return obs, infos
+
+    def step(self, actions: dict[str, Any]):
+        if self._finished or not self.agents:
+            raise EpisodeError("the episode has ended (or never started); call reset() before step()")
+        requests = self._check_actions(actions)
+        self._advance(requests)
+        previous = dict(self._zone_wait)
+        self._read()
+        rewards = {a: float(previous[a] - self._zone_wait[a]) for a in self.agents}
+        obs = {a: self._observe(a) for a in self.agents}
+        infos = {a: self._info(a, rewards[a]) for a in self.agents}
+        done = self.time_s + 1e-9 >= self.config.episode_s
+        terminations = {a: False for a in self.agents}
+        truncations = {a: done for a in self.agents}
+        if done:
+            self._finished = True
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def render(self) -> None:
+        """The GUI renders itself when ``render_mode='human'``; nothing to return."""
+        return None
+
+    # -- helpers ----------------------------------------------------------------------------------
+    def _sumo_args(self, seed: int) -> list[str]:
+        c = self.config
+        args = self.inputs.command_args() + [
+            "--seed", str(seed),
+            "--no-step-log", "true",
+            "--no-warnings", "true",
+            "--duration-log.disable", "true",
+            "--time-to-teleport", str(c.time_to_teleport_s),
+            # accumulated waiting over the whole trip, not SUMO's default 100 s window
+            "--waiting-time-memory", str(int(c.episode_s) + 1),
+            "--tripinfo-output", str(self.tripinfo_file),
+            "--tripinfo-output.write-unfinished", "true",
+        ]
+        if c.max_depart_delay_s is not None:
+            args += ["--max-depart-delay", str(c.max_depart_delay_s)]
+        if self.sim.gui:
+            args += ["--start", "true", "--quit-on-end", "true"]
+        return args + list(c.sumo_args)
+
+    def _check_actions(self, actions: dict[str, Any]) -> dict[str, int]:
+        requests: dict[str, int] = {}
+        for agent, action in actions.items():
+            space = self.action_space(agent)
+            try:
+                value = int(np.asarray(action).item())
+            except (TypeError, ValueError):
+                value = None
+            if value is None or not space.contains(value) or np.asarray(action).size != 1:
+                raise ConfigError(
+                    f"action {action!r} for agent '{agent}' is outside its action space {space}; "
+                    f"give a stage index 0..{space.n - 1}"
+                )
+            requests[agent] = value
+        return requests
+
+    def _advance(self, requests: dict[str, int]) -> None:
+        """Apply the timing rules and run SUMO for one control step."""
+        api = self.sim.api
+        timing = self.config.timing
+        t0 = api.simulation.getTime()
+        switches: list[tuple[str, str, str, str]] = []
+        for agent, timer in self.timers.items():
+            target = timer.decide(requests.get(agent, timer.stage))
+            if target != timer.stage:
+                yellow, red = self._transitions[agent][(timer.stage, target)]
+                switches.append((agent, yellow, red, self.lights[agent].stages[target]))
+            timer.commit(target, timing.control_step_s)
+        if switches:
+            if timing.yellow_s > 0:
+                for agent, yellow, _red, _green in switches:
+                    api.trafficlight.setRedYellowGreenState(agent, yellow)
+                api.simulationStep(t0 + timing.yellow_s)
+            if timing.all_red_s > 0:
+                for agent, _yellow, red, _green in switches:
+                    api.trafficlight.setRedYellowGreenState(agent, red)
+                api.simulationStep(t0 + timing.transition_s)
+            for agent, _yellow, _red, green in switches:
+                api.trafficlight.setRedYellowGreenState(agent, green)
+        api.simulationStep(t0 + timing.control_step_s)
+
+    def _read(self) -> None:
+        snap = self.probe.read()
+        self.snapshot = snap
+        acc = snap.accumulated_wait_s
+        lanes = self.probe.lanes
+
+        # waiting accumulated inside each agent's zone, and the per-intersection metrics
+        entry: dict[str, tuple[str, float]] = {}
+        old_entry = self._zone_entry
+        metrics: dict[str, float] = {}
+        total_queue = 0.0
+        for agent, idx in self._agent_lane_idx.items():
+            zone_wait = 0.0
+            delays = []
+            for k in idx:
+                for v in snap.lane_ids[k]:
+                    w = acc.get(v, 0.0)
+                    seen = old_entry.get(v)
+                    base = seen[1] if seen is not None and seen[0] == agent else w
+                    entry[v] = (agent, base)
+                    zone_wait += w - base
+                    delays.append(w)
+            self._zone_wait[agent] = zone_wait
+            queue = float(snap.lane_halting[idx].sum())
+            total_queue += queue
+            metrics[f"{agent}_delay_s"] = float(np.mean(delays)) if delays else float("nan")
+            metrics[f"{agent}_queue_veh"] = queue
+        self._zone_entry = entry
+
+        # edge queues and measured turning movements (for Max Pressure)
+        self.edge_queues = {e: float(snap.lane_halting[ix].sum()) for e, ix in self._edge_lane_idx.items()}
+        last = self._last_edge
+        current: dict[str, str] = {}
+        counts = self._turn_counts
+        movements = self._movements
+        for k, lane in enumerate(lanes):
+            edge = self._lane_edge[lane]
+            for v in snap.lane_ids[k]:
+                current[v] = edge
+                prev = last.get(v)
+                if prev is not None and prev != edge and (prev, edge) in movements:
+                    counts[(prev, edge)] += 1.0
+        # vehicles on a junction's internal lanes keep their last sensed edge
+        for v, edge in last.items():
+            if v not in current and v in acc:
+                current[v] = edge
+        self._last_edge = current
+
+        n_net = len(acc)
+        arrived = snap.inserted - snap.running
+        dropped = snap.loaded - snap.inserted - snap.waiting_to_enter
+        network = {
+            "time_s": snap.time_s,
+            "avg_delay_s": float(sum(acc.values()) / n_net) if n_net else 0.0,
+            "queue_veh": total_queue,
+            # SUMO reports mg/s; g/l equals mg/ml
+            "fuel_ml_s": snap.fuel_mg_s / self.config.fuel_density_g_per_l,
+            "in_network": float(n_net),
+            "loaded": float(snap.loaded),
+            "departed": float(snap.inserted),
+            "arrived": float(arrived),
+            "backlog": float(snap.waiting_to_enter),
+            "dropped": float(dropped),
+            "teleports": float(snap.teleports),
+        }
+        network.update(metrics)
+        self.step_metrics = network
+
+    def turn_proportions(self, edge: str) -> dict[str, float]:
+        """Measured share of vehicles leaving ``edge`` towards each downstream edge."""
+        outs = {m[1]: c for m, c in self._turn_counts.items() if m[0] == edge}
+        total = sum(outs.values())
+        return {e: c / total for e, c in outs.items()} if total > 0 else {}
+
+    def _observe(self, agent: str) -> np.ndarray:
+        snap = self.snapshot
+        spec = self.lights[agent]
+        timer = self.timers[agent]
+        idx = self._agent_lane_idx[agent]
+        scale = self.config.vehicle_footprint_m / self.config.detection_range_m
+        occupancy = np.minimum(1.0, snap.lane_count[idx] * scale)
+        queue = np.minimum(1.0, snap.lane_halting[idx] * scale)
+        onehot = np.zeros(spec.n_stages)
+        onehot[timer.stage] = 1.0
+        elapsed = min(timer.elapsed_s, self.config.timing.max_green_s) / self.config.timing.max_green_s
+        return np.concatenate([occupancy, queue, onehot, [elapsed]]).astype(np.float32)
+
+    def _info(self, agent: str, reward: float) -> dict[str, Any]:
+        timer = self.timers[agent]
+        return {
+            "local_reward": reward,
+            "zone_waiting_s": self._zone_wait[agent],
+            "queue_veh": self.step_metrics.get(f"{agent}_queue_veh", 0.0),
+            "stage": timer.stage,
+            "elapsed_s": timer.elapsed_s,
+            "can_switch": timer.can_switch,
+            "time_s": self.time_s,
+        }

@@ -1,0 +1,94 @@
+"""Start and stop SUMO through libsumo (default) or TraCI.
+
+libsumo runs SUMO inside this process and allows one simulation per process: a second
+``libsumo.start`` silently replaces the first. ``Simulation`` therefore refuses to start a second
+live libsumo simulation in the same process and says how to get two (close the first, use
+``backend="traci"``, or run them in separate processes). TraCI runs SUMO as a child process and
+supports any number of simulations, and ``sumo-gui``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import weakref
+from typing import Any
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.sumo_tools import find_binary
+
+BACKENDS = ("libsumo", "traci")
+
+_libsumo_owner: "weakref.ref[Simulation] | None" = None
+_labels = itertools.count()
+
+
+class Simulation:
+    """One running SUMO simulation.
+
+    Parameters
+    ----------
+    backend:
+        ``"libsumo"`` (fast, in-process) or ``"traci"`` (child process; needed for ``gui``).
+    gui:
+        Run ``sumo-gui`` (TraCI only).
+    """
+
+    def __init__(self, backend: str = "libsumo", gui: bool = False) -> None:
+        if backend not in BACKENDS:
+            raise ConfigError(f"unknown backend '{backend}'; choose one of {', '.join(BACKENDS)}")
+        if gui and backend == "libsumo":
+            raise ConfigError("libsumo cannot show sumo-gui; use backend='traci' with gui=True")
+        self.backend = backend
+        self.gui = gui
+        self.api: Any = None  # the libsumo module or a traci.Connection: same call API
+        self._label: str | None = None
+
+    @property
+    def running(self) -> bool:
+        return self.api is not None
+
+    def start(self, args: list[str]) -> Any:
+        """Start SUMO with command-line ``args`` (without the binary) and return the API handle."""
+        global _libsumo_owner
+        if self.running:
+            self.close()
+        binary = find_binary("sumo-gui" if self.gui else "sumo")
+        if self.backend == "libsumo":
+            owner = _libsumo_owner() if _libsumo_owner is not None else None
+            if owner is not None and owner is not self and owner.running:
+                raise ConfigError(
+                    "another environment in this process is already running a libsumo simulation "
+                    "(libsumo allows one per process); close it first, pass backend='traci', "
+                    "or run the second environment in its own process"
+                )
+            import libsumo
+
+            libsumo.start([binary, *args])
+            self.api = libsumo
+            _libsumo_owner = weakref.ref(self)
+        else:
+            import traci
+
+            self._label = f"sb3_tsc_{next(_labels)}"
+            traci.start([binary, *args], label=self._label)
+            self.api = traci.getConnection(self._label)
+        return self.api
+
+    def close(self) -> None:
+        """Stop the simulation (safe to call twice)."""
+        global _libsumo_owner
+        if self.api is None:
+            return
+        try:
+            self.api.close()
+        except Exception:  # the simulation may already be gone (e.g. the GUI was closed)
+            pass
+        if self.backend == "libsumo" and _libsumo_owner is not None and _libsumo_owner() is self:
+            _libsumo_owner = None
+        self.api = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass

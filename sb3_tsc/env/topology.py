@@ -1,0 +1,165 @@
+"""What the environment knows of a network before the simulation starts, read with sumolib.
+
+For every traffic light: its stages (the green phases of its program), its incoming lanes (in the
+order of its controlled links), its movements (incoming edge -> outgoing edge, with the link
+indices that serve them) and its neighbours. Two traffic lights are neighbours when a road leaves
+one and enters the other (thesis chapter 4: U(m) intersects Omega(n)); the graph is undirected.
+Neighbours are listed clockwise from north by the bearing of their junction, so on the grid an
+inner agent sees north, east, south, west.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sb3_tsc.env.signals import GREEN
+from sb3_tsc.errors import ScenarioError
+
+
+@dataclass
+class TrafficLightSpec:
+    """Static description of one traffic light (one agent)."""
+
+    id: str
+    stages: list[str]
+    """Signal state string of each stage, in program order."""
+    incoming_lanes: list[str]
+    """Controlled incoming lanes, unique, in link order."""
+    lane_lengths_m: dict[str, float]
+    movements: list[tuple[str, str]]
+    """Distinct (incoming edge, outgoing edge) pairs controlled by this light."""
+    movement_links: dict[tuple[str, str], list[int]]
+    """Link indices of each movement."""
+    incoming_edges: list[str]
+    outgoing_edges: list[str]
+    edge_lanes: dict[str, list[str]]
+    """Lanes of every incoming and outgoing edge."""
+    position: tuple[float, float]
+    neighbours: list[str] = field(default_factory=list)
+
+    @property
+    def n_stages(self) -> int:
+        return len(self.stages)
+
+    def stage_movements(self, stage: int) -> list[tuple[str, str]]:
+        """Movements with at least one green link in ``stage``."""
+        state = self.stages[stage]
+        return [m for m in self.movements if any(state[k] in GREEN for k in self.movement_links[m])]
+
+
+def check_sumo_xml(path: Path, root_tags: tuple[str, ...], what: str) -> None:
+    """Fail with a one-line message unless ``path`` exists and is SUMO XML of the given kind."""
+    if not path.is_file():
+        raise ScenarioError(f"{what} '{path}' does not exist; check the path")
+    try:
+        for _event, elem in ET.iterparse(path, events=("start",)):
+            tag = elem.tag
+            break
+        else:
+            raise ET.ParseError("empty document")
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{what} '{path}' is not SUMO XML ({exc}); give a file written by SUMO's tools") from None
+    if tag not in root_tags:
+        raise ScenarioError(
+            f"{what} '{path}' has root element <{tag}>, expected <{'> or <'.join(root_tags)}>; give a SUMO {what}"
+        )
+
+
+def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> dict[str, TrafficLightSpec]:
+    """Read every traffic light of a SUMO network.
+
+    Parameters
+    ----------
+    net_file:
+        A ``.net.xml`` file.
+    program_id:
+        Program whose green phases become the stages; default: the first program of each light.
+    """
+    import sumolib  # imported here so that importing sb3_tsc stays cheap
+
+    net_file = Path(net_file)
+    check_sumo_xml(net_file, ("net",), "network file")
+    net = sumolib.net.readNet(str(net_file), withPrograms=True)
+    lights = net.getTrafficLights()
+    if not lights:
+        raise ScenarioError(f"network '{net_file}' has no traffic lights; give a network with at least one signalised junction")
+
+    specs: dict[str, TrafficLightSpec] = {}
+    for tls in sorted(lights, key=lambda t: t.getID()):
+        programs = tls.getPrograms()
+        if program_id is not None and program_id not in programs:
+            raise ScenarioError(f"traffic light '{tls.getID()}' has no program '{program_id}'; choose one of {sorted(programs)}")
+        program = programs[program_id] if program_id is not None else next(iter(programs.values()))
+        stages: list[str] = []
+        for phase in program.getPhases():
+            state = phase.state
+            if any(ch in GREEN for ch in state) and not any(ch in "yY" for ch in state) and state not in stages:
+                stages.append(state)
+        if not stages:
+            raise ScenarioError(f"traffic light '{tls.getID()}' has no green phase; its program cannot be controlled")
+
+        incoming: list[str] = []
+        lengths: dict[str, float] = {}
+        movement_links: dict[tuple[str, str], list[int]] = {}
+        edge_lanes: dict[str, list[str]] = {}
+        in_edges: list[str] = []
+        out_edges: list[str] = []
+        junction_xy = None
+        for in_lane, out_lane, link in sorted(tls.getConnections(), key=lambda c: c[2]):
+            lane_id = in_lane.getID()
+            if lane_id not in incoming:
+                incoming.append(lane_id)
+            ein, eout = in_lane.getEdge(), out_lane.getEdge()
+            for edge, bucket in ((ein, in_edges), (eout, out_edges)):
+                if edge.getID() not in bucket:
+                    bucket.append(edge.getID())
+                    edge_lanes[edge.getID()] = [lane.getID() for lane in edge.getLanes()]
+                for lane in edge.getLanes():
+                    lengths.setdefault(lane.getID(), lane.getLength())
+            movement_links.setdefault((ein.getID(), eout.getID()), []).append(link)
+            if junction_xy is None:
+                junction_xy = ein.getToNode().getCoord()
+        specs[tls.getID()] = TrafficLightSpec(
+            id=tls.getID(),
+            stages=stages,
+            incoming_lanes=incoming,
+            lane_lengths_m=lengths,
+            movements=list(movement_links),
+            movement_links=movement_links,
+            incoming_edges=in_edges,
+            outgoing_edges=out_edges,
+            edge_lanes=edge_lanes,
+            position=(float(junction_xy[0]), float(junction_xy[1])) if junction_xy else (0.0, 0.0),
+        )
+        bad = [len(s) for s in stages if len(s) <= max(max(v) for v in movement_links.values())]
+        if bad:
+            raise ScenarioError(f"traffic light '{tls.getID()}' has a phase shorter than its link count; the network is inconsistent")
+
+    _link_neighbours(specs)
+    return specs
+
+
+def _link_neighbours(specs: dict[str, TrafficLightSpec]) -> None:
+    enters: dict[str, set[str]] = {}
+    for spec in specs.values():
+        for edge in spec.incoming_edges:
+            enters.setdefault(edge, set()).add(spec.id)
+    graph: dict[str, set[str]] = {tl: set() for tl in specs}
+    for spec in specs.values():
+        for edge in spec.outgoing_edges:
+            for other in enters.get(edge, ()):
+                if other != spec.id:
+                    graph[spec.id].add(other)
+                    graph[other].add(spec.id)
+    for spec in specs.values():
+        x0, y0 = spec.position
+
+        def bearing(tl: str) -> float:
+            x, y = specs[tl].position
+            # clockwise angle from north, in [0, 360)
+            return math.degrees(math.atan2(x - x0, y - y0)) % 360.0
+
+        spec.neighbours = sorted(graph[spec.id], key=lambda tl: (bearing(tl), tl))

@@ -1,0 +1,140 @@
+"""Random-trip demand between the permitted OD pairs of the grid (thesis Table 1, section 5.2).
+
+Each permitted origin-destination pair releases a vehicle with probability ``p`` every second.
+This is exactly SUMO's ``<flow probability=...>``, so the demand is written as one flow per OD
+pair and period and SUMO draws the vehicles with its own seeded generator. Flows give only the
+origin and destination edges: every vehicle carries a rerouting device and is routed by current
+travel time when it departs.
+
+Permitted pairs are the reachable ones. Traffic only moves east (rows) or south (columns), so
+row origin ``In0r`` reaches the exits of rows ``k >= r`` and every column exit, and column origin
+``In1c`` reaches the exits of columns ``k >= c`` and every row exit (52 pairs on 4 x 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.scenario.grid import GridSpec
+
+
+@dataclass(frozen=True)
+class DemandSchedule:
+    """Per-second release probability of every OD pair, one value per period of equal length.
+
+    Parameters
+    ----------
+    name:
+        Label used in outputs.
+    probabilities:
+        One probability per period, each in [0, 1]. The episode is split into
+        ``len(probabilities)`` periods of equal length, so a shorter episode keeps the shape.
+    """
+
+    name: str
+    probabilities: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if not self.probabilities:
+            raise ConfigError(f"demand schedule '{self.name}' has no periods; give at least one probability")
+        for p in self.probabilities:
+            if not 0.0 <= float(p) <= 1.0:
+                raise ConfigError(
+                    f"demand probability {p} in schedule '{self.name}' is outside [0, 1]; "
+                    "give a per-second release probability"
+                )
+
+    def periods(self, episode_s: float) -> list[tuple[float, float, float]]:
+        """``(begin_s, end_s, p)`` of each period for an episode of ``episode_s`` seconds."""
+        if episode_s <= 0:
+            raise ConfigError(f"episode length {episode_s} s is not positive; give a duration > 0")
+        n = len(self.probabilities)
+        edges = [round(episode_s * k / n, 3) for k in range(n + 1)]
+        return [(edges[k], edges[k + 1], float(self.probabilities[k])) for k in range(n)]
+
+
+# The test schedule as the text of section 5.6.3 gives it: medium, low (0.03), high (0.25), medium.
+# Its figure is missing; which medium value (0.15 or 0.18) comes first is not certain. We take
+# them in the order the text lists them.
+TEST_SCHEDULE = DemandSchedule("test", (0.15, 0.03, 0.25, 0.18))
+# The training values are not in the text. These four differ from every test value, span the same
+# range (one low, one medium-low, two saturating) and come in another order, so the test demand
+# stays unseen in both level and sequence.
+TRAIN_SCHEDULE = DemandSchedule("train", (0.10, 0.20, 0.05, 0.22))
+
+SCHEDULES: dict[str, DemandSchedule] = {"train": TRAIN_SCHEDULE, "test": TEST_SCHEDULE}
+
+
+def schedule_by_name(name: str) -> DemandSchedule:
+    """The built-in schedule called ``name`` ('train' or 'test')."""
+    try:
+        return SCHEDULES[name]
+    except KeyError:
+        raise ConfigError(f"unknown demand '{name}'; choose one of {', '.join(SCHEDULES)}") from None
+
+
+def permitted_od_pairs(spec: GridSpec) -> list[tuple[str, str]]:
+    """Permitted (origin, destination) pairs of a grid, origins in table order."""
+    rows = range(1, spec.rows + 1)
+    cols = range(1, spec.cols + 1)
+    pairs: list[tuple[str, str]] = []
+    for r in rows:
+        o = spec.row_origin(r)
+        pairs += [(o, spec.row_exit(k)) for k in rows if k >= r]
+        pairs += [(o, spec.col_exit(k)) for k in cols]
+    for c in cols:
+        o = spec.col_origin(c)
+        pairs += [(o, spec.row_exit(k)) for k in rows]
+        pairs += [(o, spec.col_exit(k)) for k in cols if k >= c]
+    return pairs
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """The single vehicle type of the thesis.
+
+    Parameters
+    ----------
+    length_m, min_gap_m:
+        Vehicle length and standstill gap (thesis: 5 m and 2 m).
+    emission_class:
+        SUMO emission class used for fuel. HBEFA3 is the family the thesis used (HBEFA v3.1);
+        ``HBEFA3/PC_G_EU4`` is a Euro 4 petrol car, SUMO's long-time default.
+    """
+
+    length_m: float = 5.0
+    min_gap_m: float = 2.0
+    emission_class: str = "HBEFA3/PC_G_EU4"
+
+
+def write_demand(
+    spec: GridSpec,
+    schedule: DemandSchedule,
+    episode_s: float,
+    path: str | Path,
+    vehicle: VehicleSpec = VehicleSpec(),
+) -> Path:
+    """Write the flows of ``schedule`` over ``episode_s`` seconds to a SUMO route file."""
+    path = Path(path)
+    periods = schedule.periods(episode_s)
+    lines = [
+        "<routes>",
+        f'    <vType id="car" length="{vehicle.length_m}" minGap="{vehicle.min_gap_m}" '
+        f'emissionClass="{vehicle.emission_class}"/>',
+    ]
+    pairs = permitted_od_pairs(spec)
+    for k, (begin, end, p) in enumerate(periods):
+        if p <= 0.0:
+            continue
+        for origin, dest in pairs:
+            lines.append(
+                f'    <flow id="{origin}-{dest}.{k}" type="car" begin="{begin}" end="{end}" '
+                f'from="{spec.origin_edge(origin)}" to="{spec.exit_edge(dest)}" probability="{p}" '
+                'departLane="best" departSpeed="max"/>'
+            )
+    lines.append("</routes>")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
