@@ -220,6 +220,7 @@ class TrafficSignalEnv(ParallelEnv):
             "--waiting-time-memory", str(int(c.episode_s) + 1),
             "--tripinfo-output", str(self.tripinfo_file),
             "--tripinfo-output.write-unfinished", "true",
+            "--tripinfo-output.write-undeparted", "true",
         ]
         if c.max_depart_delay_s is not None:
             args += ["--max-depart-delay", str(c.max_depart_delay_s)]

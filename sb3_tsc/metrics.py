@@ -1,0 +1,169 @@
+"""Network metrics of an episode (thesis 5.4) and the files a run writes.
+
+Every control step after the warm-up the environment's ``step_metrics`` holds: ``avg_delay_s``
+(mean accumulated time below 0.1 m/s since entering, over the vehicles in the network),
+``queue_veh`` (halting vehicles within the detection range of every light), ``fuel_ml_s``,
+``in_network``, cumulative ``loaded``/``departed``/``arrived``/``dropped``, the ``backlog``
+waiting to enter, and per intersection ``<id>_delay_s`` and ``<id>_queue_veh``.
+
+The trip-level delay charges every vehicle that was due to depart: SUMO's time loss plus the
+time spent waiting to enter for arrived and unfinished trips, the wait so far for vehicles still
+waiting to enter, and the full ``max_depart_delay_s`` for vehicles dropped at the entrance. So a
+controller cannot look better by keeping vehicles out of the network.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any, Iterable
+
+NETWORK_COLUMNS = [
+    "time_s",
+    "avg_delay_s",
+    "queue_veh",
+    "fuel_ml_s",
+    "in_network",
+    "loaded",
+    "departed",
+    "arrived",
+    "backlog",
+    "dropped",
+    "teleports",
+]
+MEAN_COLUMNS = ["avg_delay_s", "queue_veh", "fuel_ml_s", "in_network", "backlog"]
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file, so a crash never leaves half a file."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_json(path: Path, data: Any) -> None:
+    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=_jsonable) + "\n")
+
+
+def _jsonable(value: Any) -> Any:
+    if hasattr(value, "item"):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def _nanmean(values: Iterable[float]) -> float:
+    vals = [v for v in values if not math.isnan(v)]
+    return sum(vals) / len(vals) if vals else float("nan")
+
+
+class EpisodeRecorder:
+    """Collects one row of metrics per control step and summarises the episode.
+
+    Parameters
+    ----------
+    agents:
+        Traffic-light ids, for the per-intersection columns.
+    """
+
+    def __init__(self, agents: list[str]) -> None:
+        self.agents = list(agents)
+        self.columns = NETWORK_COLUMNS + [f"{a}_{k}" for a in self.agents for k in ("delay_s", "queue_veh")]
+        self.rows: list[dict[str, float]] = []
+
+    def record(self, step_metrics: dict[str, float]) -> None:
+        self.rows.append({c: float(step_metrics.get(c, float("nan"))) for c in self.columns})
+
+    def write_csv(self, path: Path) -> None:
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=self.columns)
+            writer.writeheader()
+            for row in self.rows:
+                writer.writerow({k: ("" if math.isnan(v) else round(v, 4)) for k, v in row.items()})
+        os.replace(tmp, path)
+
+    def summary(self, trips: dict[str, float] | None = None, max_depart_delay_s: float | None = None) -> dict[str, Any]:
+        """Episode means, end-of-episode totals, trip-level delay and the per-intersection table."""
+        if not self.rows:
+            raise ValueError("no control step was recorded")
+        last = self.rows[-1]
+        first_t = self.rows[0]["time_s"]
+        out: dict[str, Any] = {f"mean_{c}": _nanmean(r[c] for r in self.rows) for c in MEAN_COLUMNS}
+        out.update(
+            {
+                "control_steps": len(self.rows),
+                "recorded_from_s": first_t,
+                "recorded_to_s": last["time_s"],
+                "loaded": int(last["loaded"]),
+                "departed": int(last["departed"]),
+                "arrived": int(last["arrived"]),
+                "dropped": int(last["dropped"]),
+                "backlog_end": int(last["backlog"]),
+                "in_network_end": int(last["in_network"]),
+                "teleports": int(last["teleports"]),
+            }
+        )
+        hours = last["time_s"] / 3600.0
+        out["throughput_veh_h"] = out["arrived"] / hours if hours > 0 else float("nan")
+        if trips is not None:
+            out.update(trips)
+        out["intersections"] = {
+            a: {
+                "delay_s": _nanmean(r[f"{a}_delay_s"] for r in self.rows),
+                "queue_veh": _nanmean(r[f"{a}_queue_veh"] for r in self.rows),
+            }
+            for a in self.agents
+        }
+        return out
+
+
+def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float | None) -> dict[str, float]:
+    """Trip-level delay from SUMO's tripinfo output (written with ``write-unfinished``).
+
+    Parameters
+    ----------
+    tripinfo_file:
+        The tripinfo XML of the finished simulation.
+    dropped:
+        Vehicles SUMO dropped at the entrance (they have no tripinfo entry).
+    max_depart_delay_s:
+        Wait charged to each dropped vehicle.
+    """
+    arrived_sum = arrived_n = 0.0
+    unfinished_sum = unfinished_n = 0.0
+    waiting_sum = waiting_n = 0.0
+    if Path(tripinfo_file).is_file():
+        for _event, elem in ET.iterparse(tripinfo_file):
+            if elem.tag != "tripinfo":
+                continue
+            depart_delay = float(elem.get("departDelay", 0.0))
+            time_loss = float(elem.get("timeLoss", 0.0))
+            if float(elem.get("depart", -1)) < 0:
+                waiting_sum += depart_delay
+                waiting_n += 1
+            elif float(elem.get("arrival", -1)) >= 0:
+                arrived_sum += time_loss + depart_delay
+                arrived_n += 1
+            else:
+                unfinished_sum += time_loss + depart_delay
+                unfinished_n += 1
+            elem.clear()
+    dropped_charge = dropped * (max_depart_delay_s or 0.0)
+    total_n = arrived_n + unfinished_n + waiting_n + dropped
+    total = arrived_sum + unfinished_sum + waiting_sum + dropped_charge
+    return {
+        "trip_delay_s": total / total_n if total_n else float("nan"),
+        "trip_delay_arrived_s": arrived_sum / arrived_n if arrived_n else float("nan"),
+        "trips_arrived": int(arrived_n),
+        "trips_unfinished": int(unfinished_n),
+        "trips_waiting_to_enter": int(waiting_n),
+        "trips_dropped": int(dropped),
+    }
