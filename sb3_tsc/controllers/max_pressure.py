@@ -34,9 +34,12 @@ class MaxPressure:
 
     def __init__(self, saturation_flow_veh_h_per_lane: float = 1800.0) -> None:
         self.saturation_flow_veh_h_per_lane = saturation_flow_veh_h_per_lane
+        self._stage_movements: dict[str, list[list[tuple[str, str]]]] = {}
 
     def reset(self, env: Any) -> None:
-        return None
+        self._stage_movements = {
+            agent: [spec.stage_movements(k) for k in range(spec.n_stages)] for agent, spec in env.lights.items()
+        }
 
     def stage_pressures(self, env: Any, agent: str) -> list[float]:
         """Pressure of each stage of ``agent`` (equation 5.2)."""
@@ -56,13 +59,22 @@ class MaxPressure:
             p_lm = env.turn_proportions(l).get(m, 0.0)
             saturation = self.saturation_flow_veh_h_per_lane * len(spec.edge_lanes[l])
             weights[(l, m)] = saturation * (queues.get(l, 0.0) * p_lm - downstream(m))
-        return [sum(weights[mv] for mv in spec.stage_movements(k)) for k in range(spec.n_stages)]
+        stages = self._stage_movements.get(agent)
+        if stages is None:
+            stages = self._stage_movements[agent] = [spec.stage_movements(k) for k in range(spec.n_stages)]
+        return [sum(weights[mv] for mv in moves) for moves in stages]
 
     def choose(self, pressures: list[float], current: int, must_switch: bool) -> int:
-        """Stage of highest pressure; the current one wins ties; excluded when it must end."""
+        """Stage of highest pressure; the current one wins ties; excluded when it must end.
+
+        Pressures within a relative 1e-9 of the best count as tied, so that sums of the same
+        terms in another order do not decide a switch.
+        """
         candidates = [k for k in range(len(pressures)) if not (must_switch and k == current)] or [current]
-        best = max(candidates, key=lambda k: (pressures[k], k == current))
-        return best
+        best = max(pressures[k] for k in candidates)
+        tol = 1e-9 * max(1.0, abs(best))
+        tied = [k for k in candidates if pressures[k] >= best - tol]
+        return current if current in tied else tied[0]
 
     def act(self, env: Any) -> dict[str, int]:
         requests = {}

@@ -103,6 +103,10 @@ class TrafficSignalEnv(ParallelEnv):
         }
         self._lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
         self._movements = {m for s in self.lights.values() for m in s.movements}
+        self._movements_from: dict[str, list[str]] = {}
+        for l, m in sorted(self._movements):
+            self._movements_from.setdefault(l, []).append(m)
+        self._turn_shares: dict[str, dict[str, float]] = {}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
         self._transitions = {
@@ -316,6 +320,11 @@ class TrafficSignalEnv(ParallelEnv):
             if v not in current and v in acc:
                 current[v] = edge
         self._last_edge = current
+        shares: dict[str, dict[str, float]] = {}
+        for edge, outs in self._movements_from.items():
+            total = sum(counts[(edge, m)] for m in outs)
+            shares[edge] = {m: counts[(edge, m)] / total for m in outs}
+        self._turn_shares = shares
 
         n_net = len(acc)
         arrived = snap.inserted - snap.running
@@ -338,10 +347,8 @@ class TrafficSignalEnv(ParallelEnv):
         self.step_metrics = network
 
     def turn_proportions(self, edge: str) -> dict[str, float]:
-        """Measured share of vehicles leaving ``edge`` towards each downstream edge."""
-        outs = {m[1]: c for m, c in self._turn_counts.items() if m[0] == edge}
-        total = sum(outs.values())
-        return {e: c / total for e, c in outs.items()} if total > 0 else {}
+        """Measured share of vehicles leaving ``edge`` towards each downstream edge (this step)."""
+        return self._turn_shares.get(edge, {})
 
     def _observe(self, agent: str) -> np.ndarray:
         snap = self.snapshot

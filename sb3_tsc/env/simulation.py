@@ -13,7 +13,7 @@ import itertools
 import weakref
 from typing import Any
 
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, ScenarioError
 from sb3_tsc.sumo_tools import find_binary
 
 BACKENDS = ("libsumo", "traci")
@@ -63,14 +63,20 @@ class Simulation:
                 )
             import libsumo
 
-            libsumo.start([binary, *args])
+            try:
+                libsumo.start([binary, *args])
+            except Exception as exc:  # libsumo raises TraCIException with SUMO's own message
+                raise ScenarioError(f"SUMO could not start: {_one_line(exc)}") from None
             self.api = libsumo
             _libsumo_owner = weakref.ref(self)
         else:
             import traci
 
             self._label = f"sb3_tsc_{next(_labels)}"
-            traci.start([binary, *args], label=self._label)
+            try:
+                traci.start([binary, *args], label=self._label)
+            except Exception as exc:
+                raise ScenarioError(f"SUMO could not start: {_one_line(exc)}") from None
             self.api = traci.getConnection(self._label)
         return self.api
 
@@ -92,3 +98,8 @@ class Simulation:
             self.close()
         except Exception:
             pass
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__

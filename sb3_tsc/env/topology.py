@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+import xml.sax
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -82,7 +83,13 @@ def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> 
 
     net_file = Path(net_file)
     check_sumo_xml(net_file, ("net",), "network file")
-    net = sumolib.net.readNet(str(net_file), withPrograms=True)
+    try:
+        net = sumolib.net.readNet(str(net_file), withPrograms=True)
+    except xml.sax.SAXParseException as exc:
+        raise ScenarioError(
+            f"network file '{net_file}' is not well-formed XML ({exc.getMessage()} at line {exc.getLineNumber()}); "
+            "rebuild it or give a file written by SUMO's tools"
+        ) from None
     lights = net.getTrafficLights()
     if not lights:
         raise ScenarioError(f"network '{net_file}' has no traffic lights; give a network with at least one signalised junction")

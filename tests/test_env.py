@@ -1,0 +1,234 @@
+"""The environment on SUMO: crafted states, reward sign, timing rules, API contract, bad use."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from sb3_tsc.controllers import MaxPressure
+from sb3_tsc.env import EnvConfig, SignalTiming, TrafficSignalEnv
+from sb3_tsc.errors import ConfigError, EpisodeError
+from sb3_tsc.scenario import FileScenario, GridScenario
+from wrappers import apply_scheme
+
+
+def empty_env(grid_net, empty_routes, episode_s=200.0, **kwargs) -> TrafficSignalEnv:
+    config = EnvConfig(episode_s=episode_s, warmup_s=0.0, **kwargs)
+    return TrafficSignalEnv(FileScenario(net_file=grid_net, route_files=[empty_routes]), config)
+
+
+def hold(env, agent_stage=None):
+    """Actions that request each light's current stage (or the given ones)."""
+    actions = {a: t.stage for a, t in env.timers.items()}
+    actions.update(agent_stage or {})
+    return actions
+
+
+class SecondBySecond:
+    """Wraps the SUMO API so every multi-second step runs one second at a time, recording states."""
+
+    def __init__(self, api, light: str) -> None:
+        self._api, self.light, self.states = api, light, []
+
+    def simulationStep(self, target=0.0):
+        while self._api.simulation.getTime() + 1e-9 < target:
+            self._api.simulationStep()
+            self.states.append((self._api.simulation.getTime(), self._api.trafficlight.getRedYellowGreenState(self.light)))
+
+    def __getattr__(self, name):
+        return getattr(self._api, name)
+
+
+def test_spaces_and_neighbours(grid_net, empty_routes):
+    env = empty_env(grid_net, empty_routes)
+    assert env.possible_agents == [f"X{r}{c}" for r in range(1, 5) for c in range(1, 5)]
+    for agent in env.possible_agents:
+        space = env.observation_space(agent)
+        assert space.shape == (11,) and space.dtype == np.float32
+        assert float(space.low.min()) == 0.0 and float(space.high.max()) == 1.0
+        assert env.action_space(agent).n == 2
+    assert env.neighbours["X11"] == ["X12", "X21"]
+    assert env.neighbours["X22"] == ["X12", "X23", "X32", "X21"]
+    env.close()
+
+
+def test_observation_and_reward_on_crafted_state(grid_net, empty_routes):
+    env = empty_env(grid_net, empty_routes)
+    env.reset(seed=3)
+    api = env.sim.api
+    api.route.add("row1", ["In01_X11", "X11_X12"])
+    for k, pos in enumerate((100.0, 110.0, 120.0)):
+        api.vehicle.add(f"stopped{k}", "row1", typeID="car", departLane="0", departPos=str(pos), departSpeed="0")
+    api.vehicle.add("mover", "row1", typeID="car", departLane="1", departPos="10", departSpeed="5")
+    for vehicle in ("stopped0", "stopped1", "stopped2", "mover"):
+        api.vehicle.setLaneChangeMode(vehicle, 0)  # stay on the lane they were put on
+    api.simulationStep()  # insert them (t = 1 s)
+    for k in range(3):
+        api.vehicle.setSpeed(f"stopped{k}", 0.0)
+    api.vehicle.setSpeed("mover", 5.0)
+
+    obs, rewards, *_ = env.step(hold(env))
+    # lanes of X11 in link order: In11_X11_0, In11_X11_1, In01_X11_0, In01_X11_1
+    # occupancy 7 m * n / 150 m, queue 7 m * halting / 150 m, stage one-hot, elapsed 5 s / 60 s
+    expected = [0, 0, 21 / 150, 7 / 150, 0, 0, 21 / 150, 0, 1, 0, 5 / 60]
+    np.testing.assert_allclose(obs["X11"], expected, atol=1e-6)
+    assert env.step_metrics["X11_queue_veh"] == 3.0
+    assert env.step_metrics["queue_veh"] == 3.0
+    assert env.step_metrics["in_network"] == 4.0
+    assert rewards["X11"] == 0.0  # waiting is counted from the first sensed step
+
+    obs, rewards, *_ = env.step(hold(env))
+    # three vehicles halted the whole 5 s step: the zone's waiting grew by 15 s
+    assert rewards["X11"] == pytest.approx(-15.0)
+    assert all(r == 0.0 for a, r in rewards.items() if a != "X11")
+
+    for k in range(3):
+        api.vehicle.setSpeed(f"stopped{k}", -1.0)  # back to normal driving
+    later = []
+    for _ in range(8):
+        _obs, rewards, *_ = env.step(hold(env, {"X11": 1}))  # give the row its green
+        later.append(rewards["X11"])
+    # the waited vehicles leave the zone and take their waiting with them: positive reward
+    assert max(later) >= 10.0
+    env.close()
+
+
+@pytest.mark.parametrize("request_kind", ["switch", "keep"])
+def test_min_max_green_and_yellow(grid_net, empty_routes, request_kind):
+    env = empty_env(grid_net, empty_routes, episode_s=200.0)
+    env.reset(seed=0)
+    rec = SecondBySecond(env.sim.api, "X22")
+    env.sim.api = rec
+    while env.agents:
+        t = env.timers["X22"]
+        wanted = 1 - t.stage if request_kind == "switch" else t.stage
+        env.step(hold(env, {"X22": wanted}))
+    env.close()
+    times = [t for t, _ in rec.states]
+    states = [s for _, s in rec.states]
+    assert times == [float(k) for k in range(1, 201)]
+    # runs of identical states
+    runs = []
+    for t, s in rec.states:
+        if runs and runs[-1][0] == s:
+            runs[-1][1] += 1
+        else:
+            runs.append([s, 1])
+    greens = {"GGGrrr", "rrrGGG"}
+    # every change between the two stages passes through exactly 3 s of yellow on the losing links
+    for (a, _), (b, nb), (c, _) in zip(runs, runs[1:], runs[2:]):
+        if a in greens and c in greens and a != c:
+            assert b == ("yyyrrr" if a == "GGGrrr" else "rrryyy") and nb == 3
+    for (a, _), (b, _) in zip(runs, runs[1:]):
+        assert not (a in greens and b in greens), "switched without yellow"
+    assert set(states) == {"GGGrrr", "yyyrrr", "rrrGGG", "rrryyy"}
+    # stage time from one switch to the next (yellow + green): 10 s when switching asap, 60 s when kept
+    starts = [0] + [k for k in range(1, len(states)) if states[k] in ("yyyrrr", "rrryyy") and states[k - 1] in greens]
+    durations = [b - a for a, b in zip(starts, starts[1:])]
+    assert durations and all(d == (10 if request_kind == "switch" else 60) for d in durations)
+
+
+def test_end_to_end_test_demand_under_max_pressure(tmp_path):
+    env = TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=700.0), work_dir=tmp_path)
+    obs, _ = env.reset(seed=1)
+    mp = MaxPressure()
+    rows = []
+    while env.agents:
+        obs, rewards, terms, truncs, infos = env.step(mp.act(env))
+        rows.append(dict(env.step_metrics))
+        for agent, o in obs.items():
+            assert env.observation_space(agent).contains(o)
+        assert all(math.isfinite(r) for r in rewards.values())
+    env.close()
+    assert len(rows) == (700 - 300) // 5
+    assert all(truncs.values()) and not any(terms.values())
+    last = rows[-1]
+    assert last["departed"] > 500 and last["arrived"] > 200  # vehicles enter, travel and leave
+    assert last["loaded"] == last["departed"] + last["backlog"] + last["dropped"]
+    for row in rows:
+        for key in ("avg_delay_s", "queue_veh", "fuel_ml_s", "in_network", "backlog"):
+            assert math.isfinite(row[key]) and row[key] >= 0
+    assert max(r["fuel_ml_s"] for r in rows) > 0
+    assert (tmp_path / "tripinfo.xml").is_file()
+
+
+@pytest.mark.parametrize("scheme", ["idql", "s2rl", "s2r2l"])
+def test_parallel_api(scheme):
+    env = apply_scheme(TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0)), scheme)
+    parallel_api_test(env, num_cycles=100)
+    env.close()
+
+
+def test_scheme_observation_sizes():
+    env = apply_scheme(TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0)), "s2rl")
+    sizes = {a: env.observation_space(a).shape[0] for a in env.possible_agents}
+    assert sizes["X11"] == 33 and sizes["X12"] == 44 and sizes["X22"] == 55 and sizes["X44"] == 33
+    assert sorted(set(sizes.values())) == [33, 44, 55]
+    env.close()
+
+
+def test_bad_actions_and_finished_episode(grid_net, empty_routes):
+    env = empty_env(grid_net, empty_routes, episode_s=10.0)
+    env.reset(seed=0)
+    for bad in (2, -1, "a", [0, 1]):
+        with pytest.raises(ConfigError, match="outside its action space"):
+            env.step({"X11": bad})
+    with pytest.raises(ConfigError, match="unknown agent"):
+        env.step({"Y99": 0})
+    env.step(hold(env))
+    env.step(hold(env))
+    assert env.agents == []
+    with pytest.raises(EpisodeError, match="call reset"):
+        env.step({})
+    env.close()
+
+
+def test_second_libsumo_env_in_one_process_is_refused(grid_net, empty_routes):
+    first = empty_env(grid_net, empty_routes)
+    second = empty_env(grid_net, empty_routes)
+    first.reset(seed=0)
+    with pytest.raises(ConfigError, match="libsumo"):
+        second.reset(seed=0)
+    # a TraCI environment runs beside the libsumo one
+    third = empty_env(grid_net, empty_routes, backend="traci")
+    third.reset(seed=0)
+    assert third.time_s == 0.0
+    first.step(hold(first))
+    third.step(hold(third))
+    assert first.time_s == 5.0 and third.time_s == 5.0
+    third.close()
+    first.close()
+    second.reset(seed=0)  # free once the first is closed
+    second.close()
+
+
+def test_seeded_episodes_repeat(tmp_path):
+    def run(seed):
+        env = TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0))
+        env.reset(seed=seed)
+        mp = MaxPressure()
+        while env.agents:
+            env.step(mp.act(env))
+        m = dict(env.step_metrics)
+        env.close()
+        return m
+
+    a, b, c = run(5), run(5), run(6)
+    assert a == b
+    assert a != c
+
+
+def test_config_validation():
+    with pytest.raises(ConfigError, match="warm-up"):
+        EnvConfig(episode_s=300.0, warmup_s=300.0)
+    with pytest.raises(ConfigError, match="not positive"):
+        EnvConfig(episode_s=0.0)
+    with pytest.raises(ConfigError, match="transition"):
+        SignalTiming(control_step_s=3.0, yellow_s=3.0)
+    with pytest.raises(ConfigError, match="unknown env setting"):
+        EnvConfig.from_dict({"episode_seconds": 5})
+    cfg = EnvConfig.from_dict({"episode_s": 1000.0, "timing": {"max_green_s": 40.0}})
+    assert cfg.timing.max_green_s == 40.0 and EnvConfig.from_dict(cfg.to_dict()) == cfg
