@@ -42,6 +42,14 @@ def _positive(kind: type):
 def _add_scenario_args(p: argparse.ArgumentParser, default_seconds: float) -> None:
     g = p.add_argument_group("scenario")
     g.add_argument("--demand", default="test", help="built-in grid demand schedule: train or test (default test)")
+    g.add_argument(
+        "--probabilities",
+        type=float,
+        nargs="+",
+        metavar="P",
+        help="your own schedule for the built-in grid: per-second release probability of every OD pair, "
+        "one value per period of equal length (overrides --demand)",
+    )
     g.add_argument("--rows", type=_positive(int), default=4, help="built-in grid rows (default 4)")
     g.add_argument("--cols", type=_positive(int), default=4, help="built-in grid columns (default 4)")
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
@@ -71,14 +79,18 @@ def _add_scenario_args(p: argparse.ArgumentParser, default_seconds: float) -> No
 
 def _build(args: argparse.Namespace):
     from sb3_tsc.env import EnvConfig, SignalTiming
-    from sb3_tsc.scenario import FileScenario, GridScenario, GridSpec, schedule_by_name
+    from sb3_tsc.scenario import DemandSchedule, FileScenario, GridScenario, GridSpec, schedule_by_name
 
     if args.net or args.sumocfg:
         scenario = FileScenario(net_file=args.net, route_files=args.routes, sumocfg=args.sumocfg)
     else:
         if args.routes:
             raise ConfigError("--routes needs --net; give the network the routes belong to")
-        scenario = GridScenario(spec=GridSpec(rows=args.rows, cols=args.cols), demand=schedule_by_name(args.demand))
+        if args.probabilities:
+            demand = DemandSchedule("custom", tuple(args.probabilities))
+        else:
+            demand = schedule_by_name(args.demand)
+        scenario = GridScenario(spec=GridSpec(rows=args.rows, cols=args.cols), demand=demand)
     mdd = args.max_depart_delay_s
     if str(mdd).lower() == "none":
         mdd = None

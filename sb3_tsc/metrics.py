@@ -15,6 +15,7 @@ controller cannot look better by keeping vehicles out of the network.
 from __future__ import annotations
 
 import csv
+import gzip
 import json
 import math
 import os
@@ -125,13 +126,20 @@ class EpisodeRecorder:
         return out
 
 
+def list_tripinfos(stream):
+    """Yield the ``<tripinfo>`` elements of a tripinfo document, one at a time."""
+    for _event, elem in ET.iterparse(stream):
+        if elem.tag == "tripinfo":
+            yield elem
+
+
 def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float | None) -> dict[str, float]:
     """Trip-level delay from SUMO's tripinfo output (written with ``write-unfinished``).
 
     Parameters
     ----------
     tripinfo_file:
-        The tripinfo XML of the finished simulation.
+        The tripinfo XML (plain or ``.gz``) of the finished simulation.
     dropped:
         Vehicles SUMO dropped at the entrance (they have no tripinfo entry).
     max_depart_delay_s:
@@ -141,21 +149,21 @@ def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float
     unfinished_sum = unfinished_n = 0.0
     waiting_sum = waiting_n = 0.0
     if Path(tripinfo_file).is_file():
-        for _event, elem in ET.iterparse(tripinfo_file):
-            if elem.tag != "tripinfo":
-                continue
-            depart_delay = float(elem.get("departDelay", 0.0))
-            time_loss = float(elem.get("timeLoss", 0.0))
-            if float(elem.get("depart", -1)) < 0:
-                waiting_sum += depart_delay
-                waiting_n += 1
-            elif float(elem.get("arrival", -1)) >= 0:
-                arrived_sum += time_loss + depart_delay
-                arrived_n += 1
-            else:
-                unfinished_sum += time_loss + depart_delay
-                unfinished_n += 1
-            elem.clear()
+        opener = gzip.open if str(tripinfo_file).endswith(".gz") else open
+        with opener(tripinfo_file, "rb") as stream:
+            for elem in list_tripinfos(stream):
+                depart_delay = float(elem.get("departDelay", 0.0))
+                time_loss = float(elem.get("timeLoss", 0.0))
+                if float(elem.get("depart", -1)) < 0:
+                    waiting_sum += depart_delay
+                    waiting_n += 1
+                elif float(elem.get("arrival", -1)) >= 0:
+                    arrived_sum += time_loss + depart_delay
+                    arrived_n += 1
+                else:
+                    unfinished_sum += time_loss + depart_delay
+                    unfinished_n += 1
+                elem.clear()
     dropped_charge = dropped * (max_depart_delay_s or 0.0)
     total_n = arrived_n + unfinished_n + waiting_n + dropped
     total = arrived_sum + unfinished_sum + waiting_sum + dropped_charge

@@ -48,7 +48,7 @@ def comparison_text(summaries: list[dict[str, Any]]) -> str:
     """A plain aligned table for the terminal."""
     head = [label for _key, label, _fmt_ in COMPARISON_COLUMNS]
     rows = [[_fmt(f, s.get(k)) for k, _l, f in COMPARISON_COLUMNS] for s in summaries]
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(head)]
     out = ["  ".join(h.rjust(w) for h, w in zip(head, widths))]
     out += ["  ".join(c.rjust(w) for c, w in zip(r, widths)) for r in rows]
     return "\n".join(out)

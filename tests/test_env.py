@@ -152,7 +152,7 @@ def test_end_to_end_test_demand_under_max_pressure(tmp_path):
         for key in ("avg_delay_s", "queue_veh", "fuel_ml_s", "in_network", "backlog"):
             assert math.isfinite(row[key]) and row[key] >= 0
     assert max(r["fuel_ml_s"] for r in rows) > 0
-    assert (tmp_path / "tripinfo.xml").is_file()
+    assert (tmp_path / "tripinfo.xml.gz").is_file()
 
 
 @pytest.mark.parametrize("scheme", ["idql", "s2rl", "s2r2l"])

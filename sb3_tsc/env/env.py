@@ -82,7 +82,7 @@ class TrafficSignalEnv(ParallelEnv):
         self.agents: list[str] = []
         self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
         self.sim = Simulation("traci" if gui else self.config.backend, gui=gui)
-        self.tripinfo_file = self.work_dir / "tripinfo.xml"
+        self.tripinfo_file = self.work_dir / "tripinfo.xml.gz"  # SUMO compresses .gz outputs itself
 
         # sensed lanes: every lane entering or leaving a light
         lanes: list[str] = []

@@ -1,0 +1,148 @@
+"""The command line: runs write their files; bad input gives one line and exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sb3_tsc.sumo_tools import run_tool
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / "run.py"), *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd or ROOT,
+        timeout=600,
+    )
+
+
+def test_evaluate_writes_metrics_and_summary(tmp_path):
+    out = tmp_path / "mp"
+    proc = run_cli("evaluate", "--controller", "max-pressure", "--seconds", "500", "--out", str(out), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    assert "max-pressure" in proc.stdout
+    with (out / "metrics.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == (500 - 300) // 5
+    for column in ("time_s", "avg_delay_s", "queue_veh", "fuel_ml_s", "in_network", "arrived", "backlog", "X11_delay_s", "X44_queue_veh"):
+        assert column in rows[0]
+    assert [float(r["time_s"]) for r in rows[:2]] == [305.0, 310.0]
+    summary = json.loads((out / "summary.json").read_text())
+    mean_queue = sum(float(r["queue_veh"]) for r in rows) / len(rows)
+    assert summary["mean_queue_veh"] == pytest.approx(mean_queue, rel=1e-6)
+    assert summary["arrived"] == int(float(rows[-1]["arrived"]))
+    assert set(summary["intersections"]) == {f"X{r}{c}" for r in range(1, 5) for c in range(1, 5)}
+    for key in ("trip_delay_s", "throughput_veh_h", "dropped", "backlog_end"):
+        assert key in summary
+    config = json.loads((out / "config.json").read_text())
+    assert config["controller"] == "max-pressure" and config["env"]["episode_s"] == 500.0
+    assert config["scenario"]["probabilities"] == [0.15, 0.03, 0.25, 0.18]
+    assert isinstance(config["sumo_seed"], int)
+
+    # a second run into the same folder is refused and leaves the first intact
+    before = (out / "summary.json").read_text()
+    again = run_cli("evaluate", "--seconds", "500", "--out", str(out), "--no-progress")
+    assert again.returncode == 2 and "--overwrite" in again.stderr
+    assert (out / "summary.json").read_text() == before
+
+
+def test_compare_writes_a_table(tmp_path):
+    proc = run_cli("compare", "--seconds", "400", "--out", str(tmp_path / "cmp"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    table = (tmp_path / "cmp" / "comparison.md").read_text()
+    assert "max-pressure" in table and "fixed-time" in table and "throughput" in table
+    assert (tmp_path / "cmp" / "fixed-time" / "summary.json").is_file()
+
+
+@pytest.fixture(scope="module")
+def no_tls_net(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("notls")
+    (folder / "a.nod.xml").write_text('<nodes><node id="a" x="0" y="0"/><node id="b" x="100" y="0"/></nodes>')
+    (folder / "a.edg.xml").write_text('<edges><edge id="ab" from="a" to="b"/></edges>')
+    run_tool("netconvert", ["-n", "a.nod.xml", "-e", "a.edg.xml", "-o", "a.net.xml"], cwd=folder)
+    return folder / "a.net.xml"
+
+
+BAD_INPUTS = [
+    (["evaluate", "--net", "does/not/exist.net.xml"], "does not exist"),
+    (["evaluate", "--controller", "greedy"], "unknown controller"),
+    (["evaluate", "--demand", "rush"], "unknown demand"),
+    (["evaluate", "--probabilities", "0.1", "1.5"], "outside [0, 1]"),
+    (["evaluate", "--probabilities", "-0.2"], "outside [0, 1]"),
+    (["evaluate", "--min-green-s", "70"], "above max_green_s"),
+    (["evaluate", "--control-step-s", "2"], "transition"),
+    (["evaluate", "--seconds", "0"], "not positive"),
+    (["evaluate", "--seconds", "-5"], "not positive"),
+    (["evaluate", "--max-green-s", "0"], "not positive"),
+    (["evaluate", "--routes", "x.rou.xml"], "--routes needs --net"),
+    (["evaluate", "--max-depart-delay-s", "soon"], "not a number"),
+    (["evaluate", "--backend", "carrier-pigeon"], "unknown backend"),
+    (["frobnicate"], "invalid choice"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD_INPUTS)
+def test_bad_input_is_one_line_exit_2(args, message, tmp_path):
+    proc = run_cli(*args, "--out", str(tmp_path / "o")) if args[0] == "evaluate" else run_cli(*args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_bad_network_files(tmp_path, no_tls_net):
+    text = tmp_path / "notes.net.xml"
+    text.write_text("this is not xml")
+    routes = tmp_path / "r.rou.xml"
+    routes.write_text("<routes/>")
+    wrong_root = tmp_path / "wrong.net.xml"
+    wrong_root.write_text("<routes/>")
+    for net, message in ((text, "not SUMO XML"), (wrong_root, "root element"), (no_tls_net, "no traffic lights")):
+        proc = run_cli("evaluate", "--net", str(net), "--routes", str(routes), "--seconds", "400", "--out", str(tmp_path / "o"))
+        assert proc.returncode == 2, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], proc.stderr
+
+
+def test_own_network_and_routes(tmp_path, grid_net):
+    routes = tmp_path / "own.rou.xml"
+    routes.write_text(
+        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
+        '  <flow id="f" type="car" begin="0" end="400" from="In01_X11" to="X14_Out01" probability="0.2"/>\n</routes>\n'
+    )
+    proc = run_cli("evaluate", "--net", str(grid_net), "--routes", str(routes), "--seconds", "400", "--warmup-s", "100", "--out", str(tmp_path / "own"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "own" / "summary.json").read_text())
+    assert summary["arrived"] > 0
+    truncated = tmp_path / "cut.rou.xml"
+    truncated.write_text(routes.read_text()[:90])
+    proc = run_cli("evaluate", "--net", str(grid_net), "--routes", str(truncated), "--seconds", "400", "--out", str(tmp_path / "cut"))
+    assert proc.returncode == 2 and "SUMO could not start" in proc.stderr
+
+
+def test_sumocfg_scenario(tmp_path, grid_net):
+    import shutil
+
+    shutil.copy(grid_net, tmp_path / "net.net.xml")
+    (tmp_path / "demand.rou.xml").write_text(
+        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
+        '  <flow id="f" type="car" begin="0" end="400" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
+    )
+    (tmp_path / "run.sumocfg").write_text(
+        "<configuration><input>"
+        '<net-file value="net.net.xml"/><route-files value="demand.rou.xml"/>'
+        "</input></configuration>"
+    )
+    proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--seconds", "400", "--warmup-s", "100", "--out", str(tmp_path / "cfg"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "cfg" / "summary.json").read_text())
+    assert summary["arrived"] > 0 and summary["intersections"]["X11"]["queue_veh"] >= 0
