@@ -173,10 +173,10 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = make_parser()
-    argv = sys.argv[1:] if argv is None else argv
-    args = parser.parse_args(argv if argv else ["compare"])
-    if args.command is None:
-        args = parser.parse_args(["compare", *argv])
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        argv = ["compare", *argv]  # the main job, optionally with compare's options
+    args = parser.parse_args(argv)
     try:
         return args.func(args)
     except ConfigError as exc:
