@@ -49,6 +49,10 @@ class TrafficSignalEnv(ParallelEnv):
         Folder for generated inputs and SUMO's trip output; a temporary folder by default.
     warmup_controller:
         Controller run during the warm-up; default Max Pressure.
+    render_mode:
+        ``"human"`` shows the run in ``sumo-gui``.
+    tripinfo:
+        Write SUMO's trip output (needed for the trip-level delay; training can skip it).
     """
 
     metadata = {"name": "sb3_tsc_traffic_signals_v0", "render_modes": ["human"], "is_parallelizable": True}
@@ -60,6 +64,7 @@ class TrafficSignalEnv(ParallelEnv):
         work_dir: str | Path | None = None,
         warmup_controller: Any = None,
         render_mode: str | None = None,
+        tripinfo: bool = True,
     ) -> None:
         super().__init__()
         from sb3_tsc.scenario import GridScenario
@@ -82,7 +87,7 @@ class TrafficSignalEnv(ParallelEnv):
         self.agents: list[str] = []
         self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
         self.sim = Simulation("traci" if gui else self.config.backend, gui=gui)
-        self.tripinfo_file = self.work_dir / "tripinfo.xml.gz"  # SUMO compresses .gz outputs itself
+        self.tripinfo_file = self.work_dir / "tripinfo.xml.gz" if tripinfo else None  # SUMO compresses .gz itself
 
         # sensed lanes: every lane entering or leaving a light
         lanes: list[str] = []
@@ -202,6 +207,9 @@ class TrafficSignalEnv(ParallelEnv):
         if done:
             self._finished = True
             self.agents = []
+            for info in infos.values():
+                # read by SuperSuit/SB3 vector wrappers: a time limit, to bootstrap from
+                info["TimeLimit.truncated"] = True
         return obs, rewards, terminations, truncations, infos
 
     def close(self) -> None:
@@ -222,10 +230,13 @@ class TrafficSignalEnv(ParallelEnv):
             "--time-to-teleport", str(c.time_to_teleport_s),
             # accumulated waiting over the whole trip, not SUMO's default 100 s window
             "--waiting-time-memory", str(int(c.episode_s) + 1),
-            "--tripinfo-output", str(self.tripinfo_file),
-            "--tripinfo-output.write-unfinished", "true",
-            "--tripinfo-output.write-undeparted", "true",
         ]
+        if self.tripinfo_file is not None:
+            args += [
+                "--tripinfo-output", str(self.tripinfo_file),
+                "--tripinfo-output.write-unfinished", "true",
+                "--tripinfo-output.write-undeparted", "true",
+            ]
         if c.max_depart_delay_s is not None:
             args += ["--max-depart-delay", str(c.max_depart_delay_s)]
         if self.sim.gui:

@@ -1,5 +1,5 @@
-"""Running episodes: rule-based controllers today, learners in lockstep on top of the same loop."""
+"""Running episodes: rule-based controllers, trained learners, and training in lockstep."""
 
-from sb3_tsc.runner.evaluate import evaluate_controller, prepare_out_dir
+from sb3_tsc.runner.evaluate import evaluate_checkpoint, evaluate_controller, prepare_out_dir, run_episode
 
-__all__ = ["evaluate_controller", "prepare_out_dir"]
+__all__ = ["evaluate_checkpoint", "evaluate_controller", "prepare_out_dir", "run_episode"]

@@ -1,0 +1,252 @@
+"""Proportional prioritized experience replay on top of SB3's n-step replay buffer.
+
+Stable-Baselines3's :class:`~stable_baselines3.common.buffers.NStepReplayBuffer` stores single
+transitions and computes the n-step return when sampling (cut at episode ends, bootstrapped on
+truncation). :class:`PrioritizedNStepReplayBuffer` keeps that unchanged and only decides *which*
+indices are sampled: with probability ``P(i) = p_i^alpha / sum_k p_k^alpha`` (Schaul et al. 2016),
+``p_i = |TD error| + eps``, new transitions entering at the current maximum priority. Importance
+weights ``w_i = (N P(i))^-beta / max_j w_j`` correct the bias; beta is annealed towards 1 by the
+learner.
+
+:class:`SharedPrioritizedBuffer` gives one shared learner (parameter sharing) a buffer made of one
+prioritized n-step buffer per agent, sampled jointly in proportion to priority; each agent's
+transitions stay contiguous, so SB3's n-step windows never mix agents.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import NStepReplayBuffer
+
+
+class SumTree:
+    """Binary tree whose leaves hold priorities and whose inner nodes hold sums of their children.
+
+    Parameters
+    ----------
+    capacity:
+        Number of leaves.
+    """
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = int(capacity)
+        size = 1
+        while size < self.capacity:
+            size *= 2
+        self.leaves = size
+        self.tree = np.zeros(2 * size, dtype=np.float64)
+
+    @property
+    def total(self) -> float:
+        return float(self.tree[1])
+
+    def __getitem__(self, index):
+        return self.tree[self.leaves + np.asarray(index)]
+
+    def update(self, indices: np.ndarray, values: np.ndarray) -> None:
+        """Set the leaves ``indices`` to ``values`` and refresh the sums above them."""
+        indices = np.asarray(indices, dtype=np.int64).ravel()
+        values = np.asarray(values, dtype=np.float64).ravel()
+        if indices.size == 0:
+            return
+        if np.any(values < 0) or not np.all(np.isfinite(values)):
+            raise ValueError("priorities must be finite and non-negative")
+        # last write wins for duplicate indices, as for a plain array assignment
+        nodes = self.leaves + indices
+        self.tree[nodes] = values
+        nodes = np.unique(nodes // 2)
+        while nodes[0] >= 1:
+            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
+            if nodes[0] == 1:
+                break
+            nodes = np.unique(nodes // 2)
+
+    def find(self, masses: np.ndarray) -> np.ndarray:
+        """Leaf index holding each cumulative mass in ``[0, total)``."""
+        masses = np.asarray(masses, dtype=np.float64).copy()
+        nodes = np.ones(masses.shape, dtype=np.int64)
+        while nodes[0] < self.leaves:
+            left = 2 * nodes
+            left_sum = self.tree[left]
+            go_right = masses >= left_sum
+            masses = np.where(go_right, masses - left_sum, masses)
+            nodes = np.where(go_right, left + 1, left)
+        return np.minimum(nodes - self.leaves, self.capacity - 1)
+
+
+class PrioritizedSamples(NamedTuple):
+    """A prioritized n-step batch: SB3's samples plus where they came from and their weights."""
+
+    observations: th.Tensor
+    actions: th.Tensor
+    next_observations: th.Tensor
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor
+    weights: th.Tensor
+    indices: np.ndarray
+
+
+class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
+    """SB3's n-step replay buffer sampled in proportion to priority.
+
+    Parameters
+    ----------
+    buffer_size, observation_space, action_space, device, n_envs:
+        As for SB3's replay buffers; only ``n_envs=1`` (one agent's stream) is supported, use
+        :class:`SharedPrioritizedBuffer` for several.
+    n_steps, gamma:
+        n-step return length and discount (handled by SB3).
+    alpha:
+        Priority exponent (thesis Table 3: 1).
+    priority_eps:
+        Added to |TD error| so no transition gets zero probability.
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        n_steps: int = 3,
+        gamma: float = 0.99,
+        alpha: float = 1.0,
+        priority_eps: float = 1e-6,
+    ) -> None:
+        if n_envs != 1:
+            raise ValueError("PrioritizedNStepReplayBuffer holds one stream; use SharedPrioritizedBuffer for several")
+        super().__init__(
+            buffer_size,
+            observation_space,
+            action_space,
+            device=device,
+            n_envs=1,
+            optimize_memory_usage=optimize_memory_usage,
+            handle_timeout_termination=handle_timeout_termination,
+            n_steps=n_steps,
+            gamma=gamma,
+        )
+        self.alpha = float(alpha)
+        self.priority_eps = float(priority_eps)
+        self.tree = SumTree(self.buffer_size)
+        self.max_priority = 1.0
+
+    def add(self, obs, next_obs, action, reward, done, infos: list[dict[str, Any]]) -> None:
+        index = self.pos
+        super().add(obs, next_obs, action, reward, done, infos)
+        self.tree.update(np.array([index]), np.array([self.max_priority**self.alpha]))
+
+    def probabilities(self, indices: np.ndarray) -> np.ndarray:
+        """P(i) of the given indices."""
+        return self.tree[indices] / self.tree.total
+
+    def sample_indices(self, batch_size: int, rng: np.random.Generator | None = None) -> np.ndarray:
+        """Indices drawn in proportion to priority, one from each of ``batch_size`` equal slices."""
+        rng = rng or np.random.default_rng(np.random.randint(2**31))
+        total = self.tree.total
+        if total <= 0:
+            raise ValueError("cannot sample from an empty buffer")
+        bounds = np.linspace(0.0, total, batch_size + 1)
+        masses = rng.uniform(bounds[:-1], bounds[1:])
+        return self.tree.find(np.minimum(masses, np.nextafter(total, 0)))
+
+    def importance_weights(self, indices: np.ndarray, beta: float) -> np.ndarray:
+        """``(N P(i))^-beta`` normalised by the largest possible weight (that of the smallest P)."""
+        n = self.size()
+        probs = self.probabilities(indices)
+        weights = (n * probs) ** (-beta)
+        filled = self.tree[np.arange(n)]
+        min_prob = filled[filled > 0].min() / self.tree.total
+        return weights / ((n * min_prob) ** (-beta))
+
+    def sample_prioritized(self, batch_size: int, beta: float, rng: np.random.Generator | None = None) -> PrioritizedSamples:
+        """A batch drawn by priority, with n-step returns from SB3 and importance weights."""
+        indices = self.sample_indices(batch_size, rng)
+        data = self._get_samples(indices)
+        weights = self.importance_weights(indices, beta).astype(np.float32).reshape(-1, 1)
+        return PrioritizedSamples(*data[:5], data.discounts, self.to_torch(weights), indices)
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
+        """Set priorities from the absolute TD errors of the last fitting pass."""
+        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)).ravel() + self.priority_eps
+        self.max_priority = max(self.max_priority, float(priorities.max()))
+        self.tree.update(indices, priorities**self.alpha)
+
+
+class SharedPrioritizedBuffer:
+    """One :class:`PrioritizedNStepReplayBuffer` per agent, sampled jointly by priority.
+
+    It takes SB3's replay-buffer constructor arguments, so SB3 can build it for a vectorised
+    env of ``n_envs`` agents; each agent gets ``buffer_size // n_envs`` slots, like SB3's own buffers.
+    """
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        optimize_memory_usage: bool = False,
+        handle_timeout_termination: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        per_agent = max(buffer_size // n_envs, 1)
+        self.buffers = [
+            PrioritizedNStepReplayBuffer(
+                per_agent, observation_space, action_space, device, 1, optimize_memory_usage, handle_timeout_termination, **kwargs
+            )
+            for _ in range(n_envs)
+        ]
+        self.n_envs = n_envs
+        self.buffer_size = per_agent
+        self.device = self.buffers[0].device
+
+    def size(self) -> int:
+        return sum(b.size() for b in self.buffers)
+
+    def add(self, obs, next_obs, action, reward, done, infos: list[dict[str, Any]]) -> None:
+        for k, buffer in enumerate(self.buffers):
+            buffer.add(obs[k : k + 1], next_obs[k : k + 1], action[k : k + 1], reward[k : k + 1], done[k : k + 1], [infos[k]])
+
+    def sample_prioritized(self, batch_size: int, beta: float, rng: np.random.Generator | None = None) -> PrioritizedSamples:
+        rng = rng or np.random.default_rng(np.random.randint(2**31))
+        totals = np.array([b.tree.total for b in self.buffers])
+        grand = totals.sum()
+        # stratified over the concatenated priorities of every agent's buffer
+        bounds = np.linspace(0.0, grand, batch_size + 1)
+        masses = np.minimum(rng.uniform(bounds[:-1], bounds[1:]), np.nextafter(grand, 0))
+        edges = np.concatenate([[0.0], np.cumsum(totals)])
+        owner = np.clip(np.searchsorted(edges, masses, side="right") - 1, 0, self.n_envs - 1)
+        n_all = self.size()
+        min_prob = min(
+            (b.tree[np.arange(b.size())][b.tree[np.arange(b.size())] > 0].min() / grand) for b in self.buffers if b.size() > 0
+        )
+        parts, indices = [], np.zeros((batch_size, 2), dtype=np.int64)
+        weights = np.zeros(batch_size, dtype=np.float64)
+        for k in np.unique(owner):
+            rows = np.flatnonzero(owner == k)
+            buffer = self.buffers[k]
+            local = buffer.tree.find(masses[rows] - edges[k])
+            parts.append((rows, buffer._get_samples(local)))
+            indices[rows, 0], indices[rows, 1] = k, local
+            weights[rows] = (n_all * buffer.tree[local] / grand) ** (-beta) / ((n_all * min_prob) ** (-beta))
+        order = np.concatenate([rows for rows, _ in parts])
+        inverse = np.argsort(order)
+        fields = [th.cat([getattr(data, name) for _, data in parts])[inverse] for name in ("observations", "actions", "next_observations", "dones", "rewards", "discounts")]
+        w = th.as_tensor(weights.astype(np.float32).reshape(-1, 1), device=self.device)
+        return PrioritizedSamples(*fields, w, indices)
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
+        td_errors = np.asarray(td_errors).ravel()
+        for k in np.unique(indices[:, 0]):
+            rows = indices[:, 0] == k
+            self.buffers[k].update_priorities(indices[rows, 1], td_errors[rows])

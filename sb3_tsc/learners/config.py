@@ -1,0 +1,130 @@
+"""Hyperparameters of the DQN learners (thesis Tables 2 and 3), validated once."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+from sb3_tsc.errors import ConfigError
+
+EPSILON_UNITS = ("control_steps", "learning_steps", "episodes")
+
+
+@dataclass(frozen=True)
+class ExplorationConfig:
+    """epsilon = max(decay ** t, final) (thesis Table 3: 0.995 and 0.05).
+
+    ``unit`` says what t counts, per agent:
+
+    * ``control_steps`` (default; Algorithm 7 advances t every control step): epsilon reaches
+      0.05 after 598 control steps, about 50 simulated minutes, well inside the first 20000 s
+      episode (3940 control steps);
+    * ``learning_steps``: t advances once per learning step (every ``train_freq`` control steps),
+      so exploration lasts 16 times longer, about 2.4 thesis episodes;
+    * ``episodes``: t advances once per episode; after the thesis's 50 episodes epsilon is still
+      0.995 ** 50 = 0.78, so the agents would explore for the whole training.
+    """
+
+    decay: float = 0.995
+    final: float = 0.05
+    unit: str = "control_steps"
+
+    def __post_init__(self) -> None:
+        if not 0 < self.decay <= 1:
+            raise ConfigError(f"exploration decay {self.decay} is outside (0, 1]")
+        if not 0 <= self.final <= 1:
+            raise ConfigError(f"exploration final {self.final} is outside [0, 1]")
+        if self.unit not in EPSILON_UNITS:
+            raise ConfigError(f"unknown exploration unit '{self.unit}'; choose one of {', '.join(EPSILON_UNITS)}")
+
+    def epsilon(self, t: int) -> float:
+        return max(self.decay ** t, self.final)
+
+
+@dataclass(frozen=True)
+class PERConfig:
+    """Proportional prioritized replay. alpha from thesis Table 3; beta and eps are not given there:
+    beta starts at 0.4 and rises linearly to 1 over the planned learning steps (Schaul et al.)."""
+
+    alpha: float = 1.0
+    beta_initial: float = 0.4
+    beta_final: float = 1.0
+    priority_eps: float = 1e-6
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        if self.alpha < 0 or not 0 <= self.beta_initial <= 1 or not 0 <= self.beta_final <= 1:
+            raise ConfigError("PER needs alpha >= 0 and beta values in [0, 1]")
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """One agent's n-step Double DQN with prioritized replay.
+
+    Units: ``train_freq``, ``learning_starts`` and ``target_update_interval`` count the agent's
+    control steps (one transition per control step). The thesis's learning step of 16 x 5 s is
+    ``train_freq = 16``; its target update cycle C = 100 is read as 100 control steps.
+    """
+
+    batch_size: int = 64
+    buffer_size: int = 100_000
+    n_steps: int = 16
+    gamma: float = 0.99
+    learning_rate: float = 1e-4
+    optimizer: str = "sgd"
+    optimizer_kwargs: dict[str, Any] = field(default_factory=dict)
+    train_freq: int = 16
+    gradient_steps: int = 1
+    learning_starts: int = 256
+    target_update_interval: int = 100
+    loss: str = "mse"
+    max_grad_norm: float = 10.0
+    first_layer: int = 64
+    hidden: tuple[int, ...] = (32,)
+    dropout: float = 0.4
+    double_q: bool = True
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    per: PERConfig = field(default_factory=PERConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("batch_size", "buffer_size", "n_steps", "train_freq", "gradient_steps", "target_update_interval"):
+            if int(getattr(self, name)) < 1:
+                raise ConfigError(f"learner {name}={getattr(self, name)} must be at least 1")
+        if self.learning_starts < 0:
+            raise ConfigError("learner learning_starts must be >= 0")
+        if not 0 < self.gamma <= 1:
+            raise ConfigError(f"learner gamma={self.gamma} is outside (0, 1]")
+        if self.learning_rate <= 0:
+            raise ConfigError(f"learner learning_rate={self.learning_rate} is not positive")
+        if self.loss not in ("mse", "huber"):
+            raise ConfigError(f"unknown loss '{self.loss}'; choose mse or huber")
+        if not 0 <= self.dropout < 1:
+            raise ConfigError(f"dropout {self.dropout} is outside [0, 1)")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "LearnerConfig":
+        data = dict(data)
+        _reject_unknown(cls, data, "learner")
+        exploration = data.pop("exploration", {})
+        per = data.pop("per", {})
+        if isinstance(exploration, dict):
+            _reject_unknown(ExplorationConfig, exploration, "learner.exploration")
+            exploration = ExplorationConfig(**exploration)
+        if isinstance(per, dict):
+            _reject_unknown(PERConfig, per, "learner.per")
+            per = PERConfig(**per)
+        if "hidden" in data:
+            data["hidden"] = tuple(data["hidden"])
+        return cls(exploration=exploration, per=per, **data)
+
+
+def _reject_unknown(cls: type, data: dict[str, Any], where: str) -> None:
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"unknown {where} setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")

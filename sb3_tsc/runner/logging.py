@@ -1,0 +1,86 @@
+"""TensorBoard scalars and the per-episode CSV, with the same tags for every scheme and mode.
+
+Tags: ``episode/avg_delay_s``, ``episode/queue_veh``, ``episode/fuel_ml_s``,
+``episode/throughput_veh_h``, ``episode/reward_sum``, ``episode/dropped`` (step: episode) and per
+learner ``losses/<agent>/loss``, ``losses/<agent>/td_error_abs``, ``charts/<agent>/q_mean``,
+``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+EPISODE_COLUMNS = [
+    "episode",
+    "sumo_seed",
+    "mean_avg_delay_s",
+    "mean_queue_veh",
+    "mean_fuel_ml_s",
+    "throughput_veh_h",
+    "arrived",
+    "dropped",
+    "backlog_end",
+    "reward_sum",
+    "epsilon",
+    "global_step",
+    "wall_s",
+]
+EPISODE_TAGS = {
+    "mean_avg_delay_s": "episode/avg_delay_s",
+    "mean_queue_veh": "episode/queue_veh",
+    "mean_fuel_ml_s": "episode/fuel_ml_s",
+    "throughput_veh_h": "episode/throughput_veh_h",
+    "reward_sum": "episode/reward_sum",
+    "dropped": "episode/dropped",
+}
+
+
+class RunLogger:
+    """Writes a run's TensorBoard events under ``tb/`` and its ``episodes.csv``.
+
+    Parameters
+    ----------
+    run_dir:
+        The run folder.
+    first_episode:
+        Episodes before this one are kept in the CSV; later rows (written after the last
+        checkpoint of a killed run) are dropped.
+    purge_step:
+        TensorBoard purges events after this global step when resuming.
+    """
+
+    def __init__(self, run_dir: Path, first_episode: int = 0, purge_step: int | None = None) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.csv_path = Path(run_dir) / "episodes.csv"
+        rows: list[dict[str, str]] = []
+        if self.csv_path.is_file():
+            with self.csv_path.open() as f:
+                rows = [r for r in csv.DictReader(f) if int(r["episode"]) < first_episode]
+        with self.csv_path.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+        self.writer = SummaryWriter(log_dir=str(Path(run_dir) / "tb"), purge_step=purge_step)
+
+    def learner(self, agent: str, stats: dict[str, float], epsilon: float, step: int) -> None:
+        w = self.writer
+        w.add_scalar(f"losses/{agent}/loss", stats["loss"], step)
+        w.add_scalar(f"losses/{agent}/td_error_abs", stats["td_error_abs"], step)
+        w.add_scalar(f"charts/{agent}/q_mean", stats["q_mean"], step)
+        w.add_scalar(f"charts/{agent}/epsilon", epsilon, step)
+        if not math.isnan(stats.get("per_beta", float("nan"))):
+            w.add_scalar(f"charts/{agent}/per_beta", stats["per_beta"], step)
+
+    def episode(self, summary: dict[str, Any]) -> None:
+        for key, tag in EPISODE_TAGS.items():
+            self.writer.add_scalar(tag, summary[key], summary["episode"])
+        self.writer.flush()
+        with self.csv_path.open("a", newline="") as f:
+            csv.DictWriter(f, fieldnames=EPISODE_COLUMNS).writerow({k: summary.get(k, "") for k in EPISODE_COLUMNS})
+
+    def close(self) -> None:
+        self.writer.close()
