@@ -1,16 +1,18 @@
-"""Where the wall time goes: SUMO's own step versus the environment's code.
+"""Where the wall time goes: SUMO's own step versus the environment, learners and logging.
 
-    python experiments/bench.py [--seconds 3600] [--demand test]
+    python experiments/bench.py [--seconds 3600] [--demand test] [--train-seconds 3600]
 
-Runs the built-in grid on the test demand twice in one invocation:
+In one invocation, on the built-in grid:
 
 1. SUMO alone: the network's own fixed-time programs, nothing in Python but ``simulationStep``
    once per control step, with the same SUMO options as the environment;
-2. the environment under Max Pressure, timing every ``simulationStep`` call.
+2. the environment under Max Pressure, timing every ``simulationStep`` call (target: the
+   environment adds at most 15 % on top of SUMO's step time);
+3. one episode of S2R2L training with the thesis configuration (16 independent learners, one
+   learning step every 16 control steps), again timing SUMO's step (target: at least 70 % of
+   the wall time inside it).
 
-It prints the share of wall time inside SUMO's step and how much the environment adds on top
-of that step time (target: at most 15 %). Ratios from one run are what to quote: this machine
-is noisy.
+Ratios from one run are what to quote: this machine is noisy.
 """
 
 from __future__ import annotations
@@ -78,11 +80,45 @@ def env_under_max_pressure(env: TrafficSignalEnv) -> tuple[float, float, int]:
     return wall, timed.step_s, steps
 
 
+def s2r2l_training(seconds: float, seed: int) -> tuple[float, float, int]:
+    """Wall time and SUMO step time of one S2R2L training episode with the thesis configuration."""
+    import tempfile
+
+    from sb3_tsc.runner.config import load_config
+    from sb3_tsc.runner.train import train
+
+    timers: list[TimedApi] = []
+    original_start = Simulation.start
+
+    def timed_start(self, args):
+        api = original_start(self, args)
+        self.api = TimedApi(api)
+        timers.append(self.api)
+        return self.api
+
+    import torch
+
+    # process start-up is not training: torch imports its compiler stack on the first optimizer
+    torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
+    config = load_config(Path(__file__).resolve().parent / "configs" / "thesis.toml")
+    config = config.with_overrides(scheme="s2r2l", episodes=1, seed=seed, env={"episode_s": seconds})
+    Simulation.start = timed_start
+    try:
+        with tempfile.TemporaryDirectory() as run:
+            t0 = time.perf_counter()
+            train(config, Path(run) / "bench", progress=False, echo=False)
+            wall = time.perf_counter() - t0
+    finally:
+        Simulation.start = original_start
+    return wall, sum(t.step_s for t in timers), config.control_steps_per_episode
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=3600.0, help="episode length (default 3600)")
     p.add_argument("--demand", default="test")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--train-seconds", type=float, default=3600.0, help="S2R2L training episode length (default 3600; 0 skips)")
     args = p.parse_args()
 
     config = EnvConfig(episode_s=args.seconds, seed=args.seed)
@@ -104,6 +140,17 @@ def main() -> int:
     print(f"env under Max Pressure:            {wall_env:7.2f} s wall  {controlled_s / wall_env:8.0f} sim s per wall s  ({steps} control steps)")
     print(f"  of which inside SUMO's step:     {step_env:7.2f} s  = {100 * share:5.1f} % of the env's wall time")
     print(f"  environment code on top of step: {100 * added:5.1f} % of SUMO's step time (target <= 15 %)")
+    if args.train_seconds > 0:
+        import torch
+
+        torch.set_num_threads(1)
+        wall_t, step_t, steps_t = s2r2l_training(args.train_seconds, args.seed)
+        print(
+            f"S2R2L training, thesis config ({args.train_seconds:g} s episode, train demand, warm-up and "
+            f"{steps_t} control steps): {wall_t:7.2f} s wall"
+        )
+        print(f"  of which inside SUMO's step:     {step_t:7.2f} s  = {100 * step_t / wall_t:5.1f} % of the wall time (target >= 70 %)")
+        print(f"  learners, wrappers, logging:     {wall_t - step_t:7.2f} s  = {100 * (wall_t - step_t) / wall_t:5.1f} %")
     return 0
 
 

@@ -65,6 +65,17 @@ class SumTree:
                 break
             nodes = np.unique(nodes // 2)
 
+    def set_one(self, index: int, value: float) -> None:
+        """Set one leaf (the per-transition path: scalar arithmetic, no array overhead)."""
+        if value < 0 or value != value or value == float("inf"):
+            raise ValueError("priorities must be finite and non-negative")
+        tree = self.tree
+        node = self.leaves + int(index)
+        delta = float(value) - tree[node]
+        while node >= 1:
+            tree[node] += delta
+            node //= 2
+
     def find(self, masses: np.ndarray) -> np.ndarray:
         """Leaf index holding each cumulative mass in ``[0, total)``."""
         masses = np.asarray(masses, dtype=np.float64).copy()
@@ -142,7 +153,7 @@ class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
     def add(self, obs, next_obs, action, reward, done, infos: list[dict[str, Any]]) -> None:
         index = self.pos
         super().add(obs, next_obs, action, reward, done, infos)
-        self.tree.update(np.array([index]), np.array([self.max_priority**self.alpha]))
+        self.tree.set_one(index, self.max_priority**self.alpha)
 
     def probabilities(self, indices: np.ndarray) -> np.ndarray:
         """P(i) of the given indices."""

@@ -144,9 +144,10 @@ class PrioritizedDQN(DQN):
     # -- acting -----------------------------------------------------------------------------------
     def q_values(self, observations: np.ndarray) -> np.ndarray:
         """Q-values of a batch of observations, dropout off."""
-        self.q_net.set_training_mode(False)
-        with th.no_grad():
-            obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
+        if self.q_net.training:  # only between a fitting pass and its end; never when acting
+            self.q_net.set_training_mode(False)
+        with th.inference_mode():
+            obs = th.from_numpy(np.ascontiguousarray(observations, dtype=np.float32)).to(self.device)
             return self.q_net(obs.reshape(-1, *self.observation_space.shape)).cpu().numpy()
 
     def act(self, observation: np.ndarray, deterministic: bool = False) -> int:

@@ -53,8 +53,12 @@ def save_checkpoint(
         if save_buffers:
             (tmp / "buffers").mkdir(exist_ok=True)
             model.save_replay_buffer(tmp / "buffers" / f"{agent}.pkl")
+    # SB3 reseeds a loaded model's action space from its seed; keep where exploration had got to
+    space_states = {agent: model.action_space.np_random.bit_generator.state for agent, model in learners.items()}
     with (tmp / "runner_state.pkl").open("wb") as f:
-        pickle.dump({**runner_state, "episodes_done": episodes_done, "random": random_states()}, f)
+        pickle.dump(
+            {**runner_state, "episodes_done": episodes_done, "random": random_states(), "action_space_rng": space_states}, f
+        )
     final = root / name
     if final.exists():
         shutil.rmtree(final)
@@ -96,6 +100,7 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
     """Load every learner of a checkpoint; ``spaces`` maps its name to (observation, action) space."""
     from stable_baselines3.common.logger import Logger
 
+    space_states = load_runner_state(checkpoint).get("action_space_rng", {})
     learners = {}
     for name, (obs_space, act_space) in spaces.items():
         path = Path(checkpoint) / "learners" / f"{name}.zip"
@@ -107,6 +112,8 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
         if load_buffers and buffer.is_file():
             model.load_replay_buffer(buffer)
         model.policy.set_training_mode(False)
+        if name in space_states:
+            model.action_space.np_random.bit_generator.state = space_states[name]
         learners[name] = model
     return learners
 

@@ -255,6 +255,8 @@ def _train_shared(config, run_dir, state, checkpoint, progress, echo) -> list[di
         buffer = Path(checkpoint) / "buffers" / f"{SHARED}.pkl"
         if buffer.is_file():
             model.load_replay_buffer(buffer)
+        if SHARED in state.get("action_space_rng", {}):
+            model.action_space.np_random.bit_generator.state = state["action_space_rng"][SHARED]
         restore_random_states(state["random"])
         global_step = state["global_step"]
     else:

@@ -1,0 +1,747 @@
+"""The learners: sum tree, prioritized n-step replay, and the n-step Double DQN of thesis Algorithm 7.
+
+No SUMO. Expected numbers are worked out by hand (written literally below) or come from an
+independent route (empirical frequencies against hand probabilities, snapshots of the networks).
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.learners import (
+    ExplorationConfig,
+    LearnerConfig,
+    PERConfig,
+    PrioritizedDQN,
+    PrioritizedNStepReplayBuffer,
+    SharedPrioritizedBuffer,
+    SpacesOnlyEnv,
+    SumTree,
+    make_learner,
+)
+from sb3_tsc.learners.buffers import PrioritizedSamples
+
+th.set_num_threads(1)
+
+DISCRETE2 = gym.spaces.Discrete(2)
+
+
+def box(dim: int) -> gym.spaces.Box:
+    return gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
+
+
+def learner(obs_dim: int = 2, seed: int = 0, beta_anneal_steps: int = 100, **config) -> PrioritizedDQN:
+    return make_learner(box(obs_dim), DISCRETE2, LearnerConfig(**config), seed, beta_anneal_steps)
+
+
+def per_buffer(buffer_size: int = 8, n_steps: int = 1, gamma: float = 0.99, **kwargs) -> PrioritizedNStepReplayBuffer:
+    return PrioritizedNStepReplayBuffer(buffer_size, box(1), DISCRETE2, device="cpu", n_steps=n_steps, gamma=gamma, **kwargs)
+
+
+def add_steps(buffer, rewards, terminal=(), truncated=(), start=0):
+    """Transitions with obs = step index and next_obs = 100 + step index (so a next_obs names its step)."""
+    for k, r in enumerate(rewards):
+        t = start + k
+        done = t in terminal or t in truncated
+        buffer.add(
+            np.array([[t]], dtype=np.float32),
+            np.array([[100 + t]], dtype=np.float32),
+            np.array([[t % 2]]),
+            np.array([r], dtype=np.float32),
+            np.array([done]),
+            [{"TimeLimit.truncated": t in truncated}],
+        )
+
+
+def one_hot(k: int, n: int) -> np.ndarray:
+    v = np.zeros(n, dtype=np.float32)
+    v[k] = 1.0
+    return v
+
+
+def params(module: th.nn.Module) -> list[th.Tensor]:
+    return [p.detach().clone() for p in module.parameters()]
+
+
+def same(a: list[th.Tensor], b: list[th.Tensor]) -> bool:
+    return all(th.equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. SumTree
+# ---------------------------------------------------------------------------------------------
+
+
+def test_sum_tree_totals_find_updates_and_sampling_frequencies():
+    tree = SumTree(6)  # 6 leaves, padded to 8
+    tree.update(np.arange(6), np.array([1.0, 2.0, 3.0, 4.0, 0.0, 10.0]))
+    assert tree.total == 20.0
+    # inner nodes 1..7: root, (1+2+3+4, 0+10+0+0), (1+2, 3+4, 0+10, 0+0)
+    np.testing.assert_array_equal(tree.tree[1:8], [20, 10, 10, 3, 7, 10, 0])
+    np.testing.assert_array_equal(tree[np.arange(6)], [1, 2, 3, 4, 0, 10])
+    # cumulative masses: leaf 0 holds [0,1), 1 [1,3), 2 [3,6), 3 [6,10), 4 nothing, 5 [10,20)
+    masses = np.array([0.0, 0.99, 1.0, 2.99, 3.0, 5.99, 6.0, 9.99, 10.0, 19.99])
+    np.testing.assert_array_equal(tree.find(masses), [0, 0, 1, 1, 2, 2, 3, 3, 5, 5])
+
+    tree.update(np.array([1, 5]), np.array([7.0, 0.5]))
+    assert tree.total == 15.5
+    np.testing.assert_array_equal(tree.tree[1:8], [15.5, 15, 0.5, 8, 7, 0.5, 0])
+    np.testing.assert_array_equal(tree.find(np.array([0.5, 1.0, 7.99, 8.0, 15.0, 15.49])), [0, 1, 1, 2, 5, 5])
+    # duplicate indices: the last write wins, as documented
+    tree.update(np.array([2, 2]), np.array([5.0, 9.0]))
+    assert tree[2] == 9.0 and tree.total == 21.5
+    with pytest.raises(ValueError):
+        tree.update(np.array([0]), np.array([-1.0]))
+
+    # sampling: frequencies within 5 standard errors of p_i / sum p, zero leaf never drawn
+    tree = SumTree(6)
+    p = np.array([1.0, 2.0, 3.0, 4.0, 0.0, 10.0])
+    tree.update(np.arange(6), p)
+    n = 200_000
+    drawn = tree.find(np.random.default_rng(1234).uniform(0.0, tree.total, size=n))
+    counts = np.bincount(drawn, minlength=8)
+    assert counts[4] == 0 and counts[6:].sum() == 0
+    expected = np.array([0.05, 0.10, 0.15, 0.20, 0.0, 0.50])
+    freq = counts[:6] / n
+    se = np.sqrt(expected * (1 - expected) / n)
+    assert np.all(np.abs(freq - expected) <= 5 * se + 1e-12), (freq, expected)
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. PER sampling probabilities and the max-priority entry
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "alpha, leaves, probs",
+    [
+        # priorities |td| + 0.5 = [1, 2, 4, 0.5]; alpha = 1: P = p / 7.5
+        (1.0, [1.0, 2.0, 4.0, 0.5], [0.13333333, 0.26666667, 0.53333333, 0.06666667]),
+        # alpha = 0.5: sqrt(p) = [1, 1.41421356, 2, 0.70710678], sum 5.12132034
+        (0.5, [1.0, 1.41421356, 2.0, 0.70710678], [0.19526215, 0.27614237, 0.39052429, 0.13807119]),
+    ],
+)
+def test_per_sample_indices_frequencies_and_max_priority_entry(alpha, leaves, probs):
+    buffer = per_buffer(buffer_size=8, alpha=alpha, priority_eps=0.5)
+    add_steps(buffer, [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(buffer.tree[np.arange(8)], [1, 1, 1, 1, 0, 0, 0, 0])  # max priority 1 at first
+    buffer.update_priorities(np.array([0, 1, 2, 3]), np.array([0.5, -1.5, 3.5, 0.0]))
+    np.testing.assert_allclose(buffer.tree[np.arange(4)], leaves, rtol=1e-7)
+    np.testing.assert_allclose(buffer.probabilities(np.arange(4)), probs, rtol=1e-6)
+
+    rng = np.random.default_rng(7)
+    batches, batch_size = 2000, 32
+    drawn = np.concatenate([buffer.sample_indices(batch_size, rng) for _ in range(batches)])
+    n = drawn.size
+    counts = np.bincount(drawn, minlength=8)
+    assert counts[4:].sum() == 0  # empty slots are never drawn
+    freq = counts[:4] / n
+    expected = np.array(probs)
+    se = np.sqrt(expected * (1 - expected) / n)  # binomial bound; stratified sampling only does better
+    assert np.all(np.abs(freq - expected) <= 5 * se), (freq, expected)
+
+    # the max priority grew from 1 to 4 (= |3.5| + 0.5): the next transition enters with 4 ** alpha
+    add_steps(buffer, [0.0], start=4)
+    assert buffer.tree[4] == pytest.approx(4.0**alpha)  # 4 for alpha 1, 2 for alpha 0.5
+    # a smaller TD error does not lower the max
+    buffer.update_priorities(np.array([0]), np.array([0.1]))
+    add_steps(buffer, [0.0], start=5)
+    assert buffer.tree[5] == pytest.approx(4.0**alpha)
+    # a larger one raises it: priority 10 + 0.5
+    buffer.update_priorities(np.array([1]), np.array([-10.0]))
+    add_steps(buffer, [0.0], start=6)
+    assert buffer.tree[6] == pytest.approx(10.5**alpha)
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. Importance weights
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "beta, expected",
+    [
+        # priorities [1, 2, 4, 0.5] -> P = p / 7.5, N = 4; (N P_i)^-b / (N P_min)^-b = (p_i / 0.5)^-b
+        # = [2, 4, 8, 1]^-0.4
+        (0.4, [0.75785828, 0.57434918, 0.43527528, 1.0]),
+        (1.0, [0.5, 0.25, 0.125, 1.0]),
+        (0.0, [1.0, 1.0, 1.0, 1.0]),
+    ],
+)
+def test_importance_weights_by_hand(beta, expected):
+    buffer = per_buffer(buffer_size=16, alpha=1.0, priority_eps=0.5)  # 4 of 16 slots filled
+    add_steps(buffer, [0.0, 0.0, 0.0, 0.0])
+    buffer.update_priorities(np.arange(4), np.array([0.5, 1.5, 3.5, 0.0]))
+    np.testing.assert_allclose(buffer.importance_weights(np.arange(4), beta), expected, rtol=1e-6)
+    # also through sample_prioritized: each row carries the weight of its index
+    batch = buffer.sample_prioritized(64, beta, np.random.default_rng(3))
+    np.testing.assert_allclose(batch.weights.numpy().ravel(), np.array(expected)[batch.indices], rtol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. n-step returns through the PER buffer
+# ---------------------------------------------------------------------------------------------
+
+
+def test_n_step_returns_dones_discounts_next_obs_by_hand():
+    buffer = per_buffer(buffer_size=10, n_steps=3, gamma=0.5)
+    # rewards 1..6; step 2 ends an episode (terminal), step 5 is a time-limit truncation
+    add_steps(buffer, [1, 2, 3, 4, 5, 6], terminal={2}, truncated={5})
+    assert buffer.pos == 6 and not buffer.full
+    np.testing.assert_array_equal(buffer.dones[:6, 0], [0, 0, 1, 0, 0, 1])
+    np.testing.assert_array_equal(buffer.timeouts[:6, 0], [0, 0, 0, 0, 0, 1])
+    data = buffer._get_samples(np.arange(6))
+    np.testing.assert_array_equal(data.observations.numpy().ravel(), [0, 1, 2, 3, 4, 5])
+    # 0: 1 + .5*2 + .25*3 (stops at the terminal 2); 1: 2 + .5*3; 2: 3
+    # 3: 4 + .5*5 + .25*6 (6 is the truncated step, included); 4: 5 + .5*6; 5: 6
+    np.testing.assert_allclose(data.rewards.numpy().ravel(), [2.75, 3.5, 3.0, 8.0, 8.0, 6.0])
+    # done only when the window ends at a real terminal; the truncation is bootstrapped
+    np.testing.assert_array_equal(data.dones.numpy().ravel(), [1, 1, 1, 0, 0, 0])
+    # gamma ** (steps used)
+    np.testing.assert_allclose(data.discounts.numpy().ravel(), [0.125, 0.25, 0.5, 0.125, 0.25, 0.5])
+    # next obs of the last step in the window (100 + step)
+    np.testing.assert_array_equal(data.next_observations.numpy().ravel(), [102, 102, 102, 105, 105, 105])
+
+    # the same through sample_prioritized, row by row via .indices
+    batch = buffer.sample_prioritized(60, 0.4, np.random.default_rng(0))
+    assert set(batch.indices.tolist()) == {0, 1, 2, 3, 4, 5}
+    exp_r = np.array([2.75, 3.5, 3.0, 8.0, 8.0, 6.0])
+    exp_next = np.array([102, 102, 102, 105, 105, 105])
+    np.testing.assert_allclose(batch.rewards.numpy().ravel(), exp_r[batch.indices])
+    np.testing.assert_array_equal(batch.next_observations.numpy().ravel(), exp_next[batch.indices])
+    np.testing.assert_array_equal(batch.observations.numpy().ravel(), batch.indices)
+
+
+def test_n_step_window_stops_at_newest_transition_and_never_wraps_into_old_data():
+    # SB3's trick: in _get_samples the transition at pos-1 (the newest) is temporarily marked
+    # truncated when it is not done, so no window runs past it into empty slots or, once the
+    # buffer has wrapped, into the oldest data. The mark is undone after sampling.
+    buffer = per_buffer(buffer_size=10, n_steps=3, gamma=0.5)
+    add_steps(buffer, [1, 2, 3, 4, 5], terminal={2})  # step 4 is the newest and not done
+    data = buffer._get_samples(np.array([3, 4]))
+    # 3: 4 + .5*5 (stops at the newest, bootstrapped); without the trick it would read the empty slot 5
+    np.testing.assert_allclose(data.rewards.numpy().ravel(), [6.5, 5.0])
+    np.testing.assert_allclose(data.discounts.numpy().ravel(), [0.25, 0.5])
+    np.testing.assert_array_equal(data.dones.numpy().ravel(), [0, 0])
+    np.testing.assert_array_equal(data.next_observations.numpy().ravel(), [104, 104])
+    assert buffer.timeouts[4, 0] == 0  # temporary mark reverted
+    add_steps(buffer, [6], start=5)
+    data = buffer._get_samples(np.array([3]))
+    assert data.rewards.item() == pytest.approx(8.0)  # 4 + 2.5 + 1.5: the window now reaches step 5
+    assert data.discounts.item() == pytest.approx(0.125)
+
+    # wrapped buffer of 4 slots, 6 non-terminal steps: slots hold steps [4, 5, 2, 3], pos = 2
+    buffer = per_buffer(buffer_size=4, n_steps=3, gamma=0.5)
+    add_steps(buffer, [1, 2, 3, 4, 5, 6])
+    assert buffer.full and buffer.pos == 2
+    data = buffer._get_samples(np.array([2, 3, 0, 1]))  # steps 2, 3, 4, 5
+    np.testing.assert_array_equal(data.observations.numpy().ravel(), [2, 3, 4, 5])
+    # 2: 3 + .5*4 + .25*5; 3: 4 + .5*5 + .25*6; 4: 5 + .5*6 (stops at the newest, step 5); 5: 6
+    np.testing.assert_allclose(data.rewards.numpy().ravel(), [6.25, 8.0, 8.0, 6.0])
+    np.testing.assert_allclose(data.discounts.numpy().ravel(), [0.125, 0.125, 0.25, 0.5])
+    np.testing.assert_array_equal(data.next_observations.numpy().ravel(), [104, 105, 105, 105])
+    np.testing.assert_array_equal(data.dones.numpy().ravel(), [0, 0, 0, 0])
+
+
+# ---------------------------------------------------------------------------------------------
+# 5. Double DQN target on tiny nets with set weights
+# ---------------------------------------------------------------------------------------------
+
+# Online net: identity layers, so Q(s) = relu(s). Target net: last layer diag(0.5, 3).
+# Transition A: s = [1, .5], a = 1, r = 1, s' = [2, 1], not done.
+#   online Q(s') = [2, 1] -> argmax 0; target Q(s') = [1, 3] -> max at action 1.
+#   Q(s, 1) = 0.5. Double target 1 + .9*1 = 1.9 -> (0.5 - 1.9)^2 = 1.96;
+#   max target 1 + .9*3 = 3.7 -> (0.5 - 3.7)^2 = 10.24.
+# Transition B: s = [0, 2], a = 0, r = -1, s' = [1, 3], terminal: Q(s, 0) = 0, target -1 -> 1.
+A = dict(obs=[1.0, 0.5], action=1, reward=1.0, next_obs=[2.0, 1.0], done=False)
+B = dict(obs=[0.0, 2.0], action=0, reward=-1.0, next_obs=[1.0, 3.0], done=True)
+
+
+def tiny_model(double_q: bool, per: bool) -> PrioritizedDQN:
+    model = learner(
+        first_layer=2,
+        hidden=(2,),
+        dropout=0.0,
+        n_steps=1,
+        gamma=0.9,
+        double_q=double_q,
+        per=PERConfig(enabled=per),
+        learning_starts=10**6,
+        learning_rate=1e-9,
+    )
+    eye = th.eye(2)
+    with th.no_grad():
+        for net, last in ((model.q_net, eye), (model.q_net_target, th.diag(th.tensor([0.5, 3.0])))):
+            layers = [net.features_extractor.net[1], net.q_net[0], net.q_net[2]]
+            for layer, w in zip(layers, (eye, eye, last)):
+                layer.weight.copy_(w)
+                layer.bias.zero_()
+    # independent check of the set weights
+    np.testing.assert_allclose(model.q_values(np.array([A["next_obs"]])), [[2.0, 1.0]])
+    with th.no_grad():
+        np.testing.assert_allclose(model.q_net_target(th.tensor([A["next_obs"]])).numpy(), [[1.0, 3.0]])
+    return model
+
+
+def add_transition(model, t, info=None):
+    model.replay_buffer.add(
+        np.array([t["obs"]], dtype=np.float32),
+        np.array([t["next_obs"]], dtype=np.float32),
+        np.array([[t["action"]]]),
+        np.array([t["reward"]], dtype=np.float32),
+        np.array([t["done"]]),
+        [info or {}],
+    )
+
+
+def fixed_batch(weights=None):
+    obs = th.tensor([A["obs"], B["obs"]])
+    actions = th.tensor([[A["action"]], [B["action"]]])
+    next_obs = th.tensor([A["next_obs"], B["next_obs"]])
+    dones = th.tensor([[0.0], [1.0]])
+    rewards = th.tensor([[A["reward"]], [B["reward"]]])
+    if weights is None:
+        return ReplayBufferSamples(obs, actions, next_obs, dones, rewards, None)
+    return PrioritizedSamples(obs, actions, next_obs, dones, rewards, th.tensor([[0.9], [0.9]]), th.tensor(weights), np.array([0, 1]))
+
+
+@pytest.mark.parametrize("double_q, loss_a_only, loss_ab, loss_weighted, td_a", [(True, 1.96, 1.48, 0.99, 1.4), (False, 10.24, 5.62, 3.06, 3.2)])
+def test_double_dqn_target_and_loss_with_hand_weights(double_q, loss_a_only, loss_ab, loss_weighted, td_a):
+    # unpatched path: a buffer of copies of A, so any sample gives loss (Q - target)^2 of A
+    model = tiny_model(double_q, per=False)
+    for _ in range(3):
+        add_transition(model, A)
+    model.train(1, 4)
+    assert model.stats["loss"] == pytest.approx(loss_a_only, rel=1e-5)
+
+    # fixed batch {A, B}, uniform replay (weights 1): mean of A's term and B's 1
+    model = tiny_model(double_q, per=False)
+    add_transition(model, A)
+    model.replay_buffer.sample = lambda batch_size, env=None: fixed_batch()
+    model.train(1, 2)
+    assert model.stats["loss"] == pytest.approx(loss_ab, rel=1e-5)
+
+    # prioritized: importance weights [0.5, 1] -> mean(0.5 * A's term, 1 * 1)
+    model = tiny_model(double_q, per=True)
+    add_transition(model, A)
+    add_transition(model, B)
+    model.replay_buffer.sample_prioritized = lambda batch_size, beta, rng=None: fixed_batch([[0.5], [1.0]])
+    model.train(1, 2)
+    assert model.stats["loss"] == pytest.approx(loss_weighted, rel=1e-5)
+    # priorities updated to |td| + 1e-6 (alpha 1): |0.5 - target_A| and |0 - (-1)|
+    np.testing.assert_allclose(model.replay_buffer.tree[np.array([0, 1])], [td_a + 1e-6, 1.0 + 1e-6], rtol=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------
+# 6. Dropout only in the fitting pass
+# ---------------------------------------------------------------------------------------------
+
+
+def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
+    model = learner(obs_dim=4, dropout=0.9, learning_starts=4, train_freq=1, batch_size=4, n_steps=2)
+    obs = np.array([0.3, -1.2, 0.8, 2.0], dtype=np.float32)
+    # sanity: with dropout 0.9 active, the outputs do vary (so identical outputs below mean "off")
+    model.q_net.set_training_mode(True)
+    with th.no_grad():
+        noisy = {tuple(model.q_net(th.tensor(obs[None])).numpy().ravel()) for _ in range(20)}
+    assert len(noisy) > 1
+    model.q_net.set_training_mode(False)
+
+    first_q = model.q_values(obs[None])
+    first_a = model.act(obs, deterministic=True)
+    for _ in range(200):
+        assert model.act(obs, deterministic=True) == first_a
+        np.testing.assert_array_equal(model.q_values(obs[None]), first_q)
+
+    dropout_online = model.q_net.features_extractor.net[3]
+    dropout_target = model.q_net_target.features_extractor.net[3]
+    assert isinstance(dropout_online, th.nn.Dropout) and isinstance(dropout_target, th.nn.Dropout)
+    seen_online, seen_target = [], []
+    dropout_online.register_forward_hook(lambda m, i, o: seen_online.append((m.training, th.is_grad_enabled())))
+    dropout_target.register_forward_hook(lambda m, i, o: seen_target.append(m.training))
+    rng = np.random.default_rng(0)
+    for _ in range(6):
+        o, n = rng.normal(size=4).astype(np.float32), rng.normal(size=4).astype(np.float32)
+        model.observe(o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
+        assert model.q_net.training is False and model.policy.training is False
+    assert model.learning_steps == 3  # trained at steps 4, 5, 6
+    # the forward pass with gradients (the fitted Q(s, a)) runs with dropout on ...
+    assert [training for training, grad in seen_online if grad] == [True, True, True]
+    # ... the Double-DQN action choice (no gradients) with dropout off
+    assert [training for training, grad in seen_online if not grad] == [False, False, False]
+    # the target net never is in training mode
+    assert seen_target == [False, False, False]
+    assert model.q_net_target.training is False
+    np.testing.assert_array_equal(model.q_values(obs[None]), model.q_values(obs[None]))
+
+
+# ---------------------------------------------------------------------------------------------
+# 7. Truncation is not terminal
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "truncated, terminated, stored_timeout, sampled_done",
+    [(True, False, 1, 0.0), (False, True, 0, 1.0), (True, True, 0, 1.0)],
+)
+def test_truncation_stored_with_timeout_and_bootstrapped(truncated, terminated, stored_timeout, sampled_done):
+    model = learner(n_steps=3, gamma=0.9, learning_starts=10**6)
+    model.observe(np.array([1.0, 2.0]), 1, 0.5, np.array([3.0, 4.0]), truncated=truncated, terminated=terminated)
+    buf = model.replay_buffer
+    assert buf.dones[0, 0] == 1
+    assert buf.timeouts[0, 0] == stored_timeout
+    batch = buf.sample_prioritized(4, 0.4, np.random.default_rng(0))
+    np.testing.assert_array_equal(batch.indices, [0, 0, 0, 0])
+    np.testing.assert_array_equal(batch.dones.numpy().ravel(), [sampled_done] * 4)
+    np.testing.assert_allclose(batch.discounts.numpy().ravel(), [0.9] * 4)
+    np.testing.assert_allclose(batch.rewards.numpy().ravel(), [0.5] * 4)
+    np.testing.assert_array_equal(batch.next_observations.numpy(), [[3.0, 4.0]] * 4)
+
+
+# ---------------------------------------------------------------------------------------------
+# 8. Epsilon and beta schedules
+# ---------------------------------------------------------------------------------------------
+
+
+def test_epsilon_control_steps_default():
+    model = learner(learning_starts=10**6)
+    assert ExplorationConfig().unit == "control_steps"
+    expected = {0: 1.0, 1: 0.995, 100: 0.6057704364907279, 1000: 0.05}  # 0.995**1000 = 0.00665 < 0.05
+    z = np.zeros(2, dtype=np.float32)
+    for k in range(1001):
+        if k in expected:
+            assert model.exploration_rate == pytest.approx(expected[k], rel=1e-12), k
+        model.observe(z, 0, 0.0, z, truncated=False)
+
+
+def test_epsilon_learning_steps_unit_advances_only_with_training():
+    model = learner(
+        learning_starts=4, train_freq=4, batch_size=4, n_steps=1, exploration=ExplorationConfig(unit="learning_steps")
+    )
+    z = np.zeros(2, dtype=np.float32)
+    trains = 0
+    for k in range(1, 14):
+        model.observe(z, 0, 0.0, z, truncated=False)
+        trains += k % 4 == 0
+        assert model.learning_steps == trains
+        if k % 4 != 0:  # control steps between learning steps: t = learning steps done
+            assert model.exploration_rate == pytest.approx(0.995**trains, rel=1e-12), k
+    assert trains == 3 and model.exploration_rate == pytest.approx(0.985074875)  # 0.995**3
+    model.on_episode_end()  # episodes are not this unit's clock
+    assert model.exploration_rate == pytest.approx(0.985074875)
+
+
+def test_epsilon_learning_steps_unit_is_current_right_after_a_learning_step():
+    # After the observe() call that ran a learning step, the exploration rate used by the next
+    # act() must already count that step, as it does for 'control_steps' and 'episodes'.
+    model = learner(
+        learning_starts=4, train_freq=4, batch_size=4, n_steps=1, exploration=ExplorationConfig(unit="learning_steps")
+    )
+    z = np.zeros(2, dtype=np.float32)
+    for _ in range(4):
+        model.observe(z, 0, 0.0, z, truncated=False)
+    assert model.learning_steps == 1
+    assert model.exploration_rate == pytest.approx(0.995)
+
+
+def test_epsilon_episodes_unit():
+    model = learner(learning_starts=2, train_freq=1, batch_size=2, n_steps=1, exploration=ExplorationConfig(unit="episodes"))
+    z = np.zeros(2, dtype=np.float32)
+    for _ in range(5):
+        model.observe(z, 0, 0.0, z, truncated=False)
+    assert model.learning_steps == 4 and model.exploration_rate == 1.0  # steps and training do not count
+    model.on_episode_end()
+    assert model.exploration_rate == pytest.approx(0.995)
+    model.on_episode_end()
+    assert model.exploration_rate == pytest.approx(0.990025)
+    model.observe(z, 0, 0.0, z, truncated=False)
+    assert model.exploration_rate == pytest.approx(0.990025)
+
+
+def test_beta_rises_linearly_over_learning_steps():
+    model = learner(learning_starts=1, train_freq=1, batch_size=2, n_steps=1, beta_anneal_steps=10)
+    z = np.zeros(2, dtype=np.float32)
+    assert model.beta == pytest.approx(0.4)
+    expected_used = [0.4, 0.46, 0.52, 0.58, 0.64, 0.70, 0.76, 0.82, 0.88, 0.94, 1.0, 1.0]
+    for k in range(1, 13):
+        model.observe(z, 0, 0.0, z, truncated=False)
+        assert model.learning_steps == k
+        assert model.stats["per_beta"] == pytest.approx(expected_used[k - 1])  # beta of that learning step
+    assert model.beta == 1.0
+    model5 = learner(learning_starts=1, train_freq=1, batch_size=2, n_steps=1, beta_anneal_steps=10)
+    for _ in range(5):
+        model5.observe(z, 0, 0.0, z, truncated=False)
+    assert model5.beta == pytest.approx(0.7)
+
+
+# ---------------------------------------------------------------------------------------------
+# 9. Target network sync
+# ---------------------------------------------------------------------------------------------
+
+
+def test_target_network_hard_update_every_interval_of_control_steps():
+    # target_update_interval counts the agent's control steps (observe() calls). SB3 syncs in
+    # _on_step, i.e. inside observe() *before* that step's training, as Algorithm 7 does
+    # (theta- <- theta, then the gradient step). With training every step the target right after
+    # call 5k therefore equals the online weights at the end of call 5k-1, and differs from the
+    # online weights at every call's end.
+    model = learner(
+        target_update_interval=5, learning_starts=1, train_freq=1, batch_size=4, n_steps=1, learning_rate=0.1, dropout=0.0
+    )
+    online_after = {0: params(model.q_net)}
+    assert same(params(model.q_net_target), online_after[0])
+    rng = np.random.default_rng(5)
+    for c in range(1, 13):
+        o, n = rng.normal(size=2).astype(np.float32), rng.normal(size=2).astype(np.float32)
+        model.observe(o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
+        online_after[c] = params(model.q_net)
+        assert not same(online_after[c], online_after[c - 1])  # training changed the online net
+        target = params(model.q_net_target)
+        last_sync = 5 * (c // 5)
+        expected = online_after[last_sync - 1] if last_sync else online_after[0]
+        assert same(target, expected), c
+        assert not same(target, online_after[c]), c
+
+    # with no training at step 5 (train_freq 2), the target equals the online net right after call 5
+    model = learner(target_update_interval=5, learning_starts=1, train_freq=2, batch_size=4, n_steps=1, learning_rate=0.1)
+    for c in range(1, 6):
+        model.observe(rng.normal(size=2).astype(np.float32), 1, 1.0, rng.normal(size=2).astype(np.float32), truncated=False)
+        if c == 4:
+            assert not same(params(model.q_net_target), params(model.q_net))
+    assert same(params(model.q_net_target), params(model.q_net))
+
+
+# ---------------------------------------------------------------------------------------------
+# 10. Solving tiny MDPs
+# ---------------------------------------------------------------------------------------------
+
+
+def test_learner_solves_contextual_bandit():
+    # state 0: action 1 pays +1; state 1: action 0 pays +1; everything else 0; one-step episodes
+    model = learner(
+        seed=3, optimizer="adam", learning_rate=1e-2, n_steps=1, batch_size=32, learning_starts=32, train_freq=1,
+        first_layer=16, hidden=(16,), buffer_size=2000,
+    )  # fmt: skip
+    rng = np.random.default_rng(3)
+    for _ in range(1500):
+        s = int(rng.integers(2))
+        obs = one_hot(s, 2)
+        a = model.act(obs)
+        r = 1.0 if a == 1 - s else 0.0
+        model.observe(obs, a, r, obs, truncated=False, terminated=True)
+    assert model.act(one_hot(0, 2), deterministic=True) == 1
+    assert model.act(one_hot(1, 2), deterministic=True) == 0
+    q = model.q_values(np.stack([one_hot(0, 2), one_hot(1, 2)]))
+    # loose: 1500 steps with dropout 0.4 in the fitting pass do not fully converge
+    np.testing.assert_allclose([q[0, 1], q[0, 0], q[1, 0], q[1, 1]], [1.0, 0.0, 1.0, 0.0], atol=0.3)
+
+
+def test_learner_with_n_step_returns_takes_the_delayed_reward_path():
+    # chain of 4 states, random start; action 1 moves right (reward 0) and from state 3 ends with +1;
+    # action 0 ends the episode at once with +0.1. gamma 0.9: Q*(s, 1) = 0.9 ** (3 - s)
+    # = [0.729, 0.81, 0.9, 1] > Q*(s, 0) = 0.1, so the greedy policy is "always right".
+    model = learner(
+        obs_dim=4, seed=1, optimizer="adam", learning_rate=1e-2, n_steps=3, gamma=0.9, batch_size=32, learning_starts=32,
+        train_freq=1, first_layer=16, hidden=(16,), buffer_size=3000,
+    )  # fmt: skip
+    rng = np.random.default_rng(1)
+    s = int(rng.integers(4))
+    for _ in range(2000):
+        obs = one_hot(s, 4)
+        a = model.act(obs)
+        if a == 0:
+            model.observe(obs, a, 0.1, obs, truncated=False, terminated=True)
+            s = int(rng.integers(4))
+        elif s == 3:
+            model.observe(obs, a, 1.0, obs, truncated=False, terminated=True)
+            s = int(rng.integers(4))
+        else:
+            model.observe(obs, a, 0.0, one_hot(s + 1, 4), truncated=False)
+            s += 1
+    assert model.replay_buffer.n_steps == 3
+    assert [model.act(one_hot(k, 4), deterministic=True) for k in range(4)] == [1, 1, 1, 1]
+    q = model.q_values(np.eye(4, dtype=np.float32))
+    # values are loose (off-policy n-step returns under exploration underestimate the far states)
+    assert q[3, 1] == pytest.approx(1.0, abs=0.25)
+    np.testing.assert_allclose(q[:, 0], [0.1, 0.1, 0.1, 0.1], atol=0.12)
+    assert np.all(np.diff(q[:, 1]) > 0)  # the value of going right grows towards the reward
+
+
+# ---------------------------------------------------------------------------------------------
+# 11. Config validation
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda: ExplorationConfig(unit="hours"),
+        lambda: ExplorationConfig(decay=0.0),
+        lambda: ExplorationConfig(final=1.5),
+        lambda: LearnerConfig(loss="l1"),
+        lambda: LearnerConfig(gamma=1.5),
+        lambda: LearnerConfig(gamma=0.0),
+        lambda: LearnerConfig(dropout=1.0),
+        lambda: LearnerConfig(dropout=-0.1),
+        lambda: LearnerConfig(batch_size=0),
+        lambda: LearnerConfig(n_steps=0),
+        lambda: LearnerConfig(learning_rate=0.0),
+        lambda: LearnerConfig(learning_starts=-1),
+        lambda: PERConfig(alpha=-1.0),
+        lambda: PERConfig(beta_initial=1.5),
+        lambda: LearnerConfig.from_dict({"exploration": {"unit": "hours"}}),
+        lambda: LearnerConfig.from_dict({"bogus": 1}),
+        lambda: LearnerConfig.from_dict({"exploration": {"bogus": 1}}),
+        lambda: LearnerConfig.from_dict({"per": {"bogus": 1}}),
+        lambda: learner(optimizer="rmsprop"),
+    ],
+)
+def test_config_validation_raises_config_error(build):
+    with pytest.raises(ConfigError):
+        build()
+
+
+def test_learner_config_round_trip():
+    assert LearnerConfig.from_dict(LearnerConfig().to_dict()) == LearnerConfig()
+    custom = LearnerConfig(
+        hidden=(8, 4), exploration=ExplorationConfig(unit="episodes", decay=0.9), per=PERConfig(alpha=0.6, enabled=False),
+        optimizer="adam", optimizer_kwargs={"eps": 1e-5},
+    )  # fmt: skip
+    d = custom.to_dict()
+    assert d["hidden"] == [8, 4] and d["exploration"]["unit"] == "episodes" and d["per"]["alpha"] == 0.6
+    back = LearnerConfig.from_dict(d)
+    assert back == custom and back.hidden == (8, 4) and isinstance(back.exploration, ExplorationConfig)
+    assert LearnerConfig.from_dict({}) == LearnerConfig()
+
+
+# ---------------------------------------------------------------------------------------------
+# 12. Table 2 network and Table 3 defaults
+# ---------------------------------------------------------------------------------------------
+
+
+def test_network_matches_table_2_and_defaults_match_table_3():
+    model = learner(obs_dim=55)
+    for net in (model.q_net, model.q_net_target):
+        leaves = [m for m in net.modules() if not list(m.children())]
+        kinds = [type(m) for m in leaves if not isinstance(m, th.nn.Flatten)]
+        assert kinds == [th.nn.Linear, th.nn.ReLU, th.nn.Dropout, th.nn.Linear, th.nn.ReLU, th.nn.Linear]
+        linears = [m for m in leaves if isinstance(m, th.nn.Linear)]
+        assert [(m.in_features, m.out_features) for m in linears] == [(55, 64), (64, 32), (32, 2)]
+        assert [m.p for m in leaves if isinstance(m, th.nn.Dropout)] == [0.4]
+    opt = model.policy.optimizer
+    assert type(opt) is th.optim.SGD
+    assert [g["lr"] for g in opt.param_groups] == [1e-4]
+    assert opt.param_groups[0]["momentum"] == 0
+    optimised = {id(p) for g in opt.param_groups for p in g["params"]}
+    assert optimised == {id(p) for p in model.q_net.parameters()}  # the target net is not optimised
+    # Table 3
+    assert model.batch_size == 64 and model.buffer_size == 100_000 and model.gamma == 0.99
+    assert model.target_update_interval == 100
+    assert isinstance(model.replay_buffer, PrioritizedNStepReplayBuffer)
+    assert model.replay_buffer.n_steps == 16 and model.replay_buffer.gamma == 0.99 and model.replay_buffer.alpha == 1.0
+    assert model.exploration_rate == 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# 13. Shared buffer of several agents
+# ---------------------------------------------------------------------------------------------
+
+# 3 agents, 5 steps, obs = [agent, step], next_obs = [agent, 100 + step], reward 10*agent + step,
+# agent 1's episode ends (terminal) at step 2; n = 3, gamma = 0.5; step 4 is the newest (not done).
+SHARED_EXPECTED = {  # (agent, index): (n-step return, discount, done, next step)
+    (0, 0): (1.0, 0.125, 0, 2), (0, 1): (2.75, 0.125, 0, 3), (0, 2): (4.5, 0.125, 0, 4),
+    (0, 3): (5.0, 0.25, 0, 4), (0, 4): (4.0, 0.5, 0, 4),
+    (1, 0): (18.5, 0.125, 1, 2), (1, 1): (17.0, 0.25, 1, 2), (1, 2): (12.0, 0.5, 1, 2),
+    (1, 3): (20.0, 0.25, 0, 4), (1, 4): (14.0, 0.5, 0, 4),
+    (2, 0): (36.0, 0.125, 0, 2), (2, 1): (37.75, 0.125, 0, 3), (2, 2): (39.5, 0.125, 0, 4),
+    (2, 3): (35.0, 0.25, 0, 4), (2, 4): (24.0, 0.5, 0, 4),
+}  # fmt: skip
+
+
+def shared_buffer_filled() -> SharedPrioritizedBuffer:
+    buffer = SharedPrioritizedBuffer(30, box(2), DISCRETE2, device="cpu", n_envs=3, n_steps=3, gamma=0.5)
+    agents = np.arange(3, dtype=np.float32)
+    for t in range(5):
+        obs = np.stack([agents, np.full(3, t, np.float32)], axis=1)
+        next_obs = np.stack([agents, np.full(3, 100 + t, np.float32)], axis=1)
+        buffer.add(
+            obs, next_obs, np.array([[0], [1], [0]]), (10 * agents + t).astype(np.float32),
+            np.array([False, t == 2, False]), [{}, {}, {}],
+        )  # fmt: skip
+    return buffer
+
+
+def test_shared_buffer_rows_windows_weights_and_priorities():
+    buffer = shared_buffer_filled()
+    assert len(buffer.buffers) == 3 and buffer.buffer_size == 10 and buffer.size() == 15
+    for k, sub in enumerate(buffer.buffers):
+        assert sub.pos == 5
+        np.testing.assert_array_equal(sub.observations[:5, 0], [[k, t] for t in range(5)])
+        np.testing.assert_array_equal(sub.rewards[:5, 0], [10 * k + t for t in range(5)])
+        np.testing.assert_array_equal(sub.actions[:5, 0, 0], [[0, 1, 0][k]] * 5)
+        np.testing.assert_array_equal(sub.dones[:5, 0], [0, 0, 1 if k == 1 else 0, 0, 0])
+
+    def check_rows(batch):
+        obs, nxt = batch.observations.numpy(), batch.next_observations.numpy()
+        for row, (k, i) in enumerate(batch.indices.tolist()):
+            ret, disc, done, next_step = SHARED_EXPECTED[(k, i)]
+            assert obs[row].tolist() == [k, i]
+            assert nxt[row].tolist() == [k, 100 + next_step]  # same agent: windows never mix agents
+            assert batch.rewards[row].item() == pytest.approx(ret)
+            assert batch.discounts[row].item() == pytest.approx(disc)
+            assert batch.dones[row].item() == done
+            assert batch.actions[row].item() == [0, 1, 0][k]
+
+    batch = buffer.sample_prioritized(300, 0.4, np.random.default_rng(0))
+    assert batch.indices.shape == (300, 2)
+    assert {tuple(ix) for ix in batch.indices.tolist()} == set(SHARED_EXPECTED)
+    check_rows(batch)
+    np.testing.assert_allclose(batch.weights.numpy(), 1.0)  # equal priorities
+
+    # routing of priority updates to the right sub-buffer
+    buffer.update_priorities(np.array([[2, 3], [0, 1], [1, 4]]), np.array([5.0, -2.0, 0.25]))
+    eps = 1e-6
+    np.testing.assert_allclose(buffer.buffers[0].tree[np.arange(5)], [1, 2 + eps, 1, 1, 1])
+    np.testing.assert_allclose(buffer.buffers[1].tree[np.arange(5)], [1, 1, 1, 1, 0.25 + eps])
+    np.testing.assert_allclose(buffer.buffers[2].tree[np.arange(5)], [1, 1, 1, 5 + eps, 1])
+    assert [b.max_priority for b in buffer.buffers] == pytest.approx([2, 1, 5])
+
+    # joint sampling in proportion to priority: totals 6, 4.25, 9 of 19.25
+    n_batches, size = 200, 64
+    rng = np.random.default_rng(11)
+    batches = [buffer.sample_prioritized(size, 0.4, rng) for _ in range(n_batches)]
+    check_rows(batches[0])
+    indices = np.concatenate([b.indices for b in batches])
+    n = len(indices)
+    for (k, i), p in {(2, 3): 5.0, (0, 1): 2.0, (1, 4): 0.25, (1, 0): 1.0}.items():
+        expected = p / 19.25
+        freq = np.mean((indices[:, 0] == k) & (indices[:, 1] == i))
+        assert abs(freq - expected) <= 5 * math.sqrt(expected * (1 - expected) / n), (k, i, freq, expected)
+    owners = np.bincount(indices[:, 0], minlength=3) / n
+    np.testing.assert_allclose(owners, [6 / 19.25, 4.25 / 19.25, 9 / 19.25], atol=0.01)
+    # importance weights (P_i / P_min)^-0.4 with P_min the priority 0.25 of (1, 4)
+    hand = {(2, 3): 0.30170882, (0, 1): 0.43527528, (1, 4): 1.0}  # 20^-.4, 8^-.4, 1
+    for b in batches[:5]:
+        for row, (k, i) in enumerate(b.indices.tolist()):
+            assert b.weights[row].item() == pytest.approx(hand.get((k, i), 0.57434918), rel=1e-4)  # 4^-.4
+
+
+def test_shared_buffer_survives_save_and_load_replay_buffer(tmp_path):
+    # The parameter-sharing runner resumes with model.load_replay_buffer(...) (runner/train.py),
+    # which must accept the SharedPrioritizedBuffer it saved.
+    vec = DummyVecEnv([lambda: SpacesOnlyEnv(box(2), DISCRETE2)] * 3)
+    model = PrioritizedDQN("MlpPolicy", vec, learner=LearnerConfig(buffer_size=30, n_steps=3), shared_buffer=True, seed=0)
+    assert isinstance(model.replay_buffer, SharedPrioritizedBuffer)
+    model.replay_buffer = shared_buffer_filled()
+    model.save_replay_buffer(tmp_path / "shared.pkl")
+    model.replay_buffer = None
+    model.load_replay_buffer(tmp_path / "shared.pkl")
+    assert isinstance(model.replay_buffer, SharedPrioritizedBuffer) and model.replay_buffer.size() == 15

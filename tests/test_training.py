@@ -1,0 +1,162 @@
+"""Training end to end: every scheme and both learner modes, files written, kill and resume."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN = [sys.executable, str(ROOT / "experiments" / "run.py")]
+
+
+def cli(*args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run([*RUN, *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def quick_config(tmp_path_factory) -> Path:
+    """The thesis configuration, learning from the 32nd control step so short runs learn."""
+    text = (ROOT / "experiments" / "configs" / "thesis.toml").read_text()
+    assert "learning_starts = 256" in text
+    path = tmp_path_factory.mktemp("cfg") / "quick.toml"
+    path.write_text(text.replace("learning_starts = 256", "learning_starts = 32"))
+    return path
+
+
+def episodes_csv(run: Path) -> list[dict[str, str]]:
+    with (run / "episodes.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def tb_tags(run: Path) -> set[str]:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags: set[str] = set()
+    for events in (run / "tb").glob("events.out.tfevents.*"):
+        acc = EventAccumulator(str(events))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    return tags
+
+
+@pytest.mark.parametrize(
+    "scheme,mode",
+    [("idql", "independent"), ("s2rl", "independent"), ("s2r2l", "independent"), ("s2r2l", "shared")],
+)
+def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_config, scheme, mode):
+    run = tmp_path / f"{scheme}-{mode}"
+    args = ["train", "--config", str(quick_config), "--scheme", scheme, "--learners", mode, "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress"]
+    if mode == "shared":
+        args.append("--agent-id")
+    proc = cli(*args)
+    assert proc.returncode == 0, proc.stderr
+    assert "episode 2/2" in proc.stdout
+    rows = episodes_csv(run)
+    assert [r["episode"] for r in rows] == ["0", "1"]
+    assert [int(r["global_step"]) for r in rows] == [80, 160]  # (700 - 300) / 5 control steps per episode
+    assert float(rows[0]["epsilon"]) == pytest.approx(0.995**80)
+    assert (run / "checkpoints" / "LATEST").read_text().strip() == "episode-0002"
+    learners = sorted(p.stem for p in (run / "checkpoints" / "episode-0002" / "learners").glob("*.zip"))
+    assert learners == (["shared"] if mode == "shared" else sorted(f"X{r}{c}" for r in range(1, 5) for c in range(1, 5)))
+    saved = json.loads((run / "config.json").read_text())["train"]
+    assert saved["scheme"] == scheme and saved["learners"] == mode and saved["env"]["episode_s"] == 700.0
+    tags = tb_tags(run)
+    for tag in ("episode/avg_delay_s", "episode/queue_veh", "episode/fuel_ml_s", "episode/throughput_veh_h", "episode/reward_sum"):
+        assert tag in tags
+    agent = "shared" if mode == "shared" else "X22"
+    for tag in (f"losses/{agent}/loss", f"losses/{agent}/td_error_abs", f"charts/{agent}/q_mean", f"charts/{agent}/epsilon", f"charts/{agent}/per_beta"):
+        assert tag in tags
+
+    # greedy evaluation of the trained learners on the test demand
+    ev = cli("evaluate", "--checkpoint", str(run), "--seconds", "500", "--max-green-s", "40", "--out", str(tmp_path / "eval"), "--no-progress")
+    assert ev.returncode == 0, ev.stderr
+    summary = json.loads((tmp_path / "eval" / "summary.json").read_text())
+    config = json.loads((tmp_path / "eval" / "config.json").read_text())
+    assert summary["controller"] == scheme and summary["control_steps"] == 40
+    assert config["env"]["timing"]["max_green_s"] == 40.0 and config["trained_episodes"] == 2
+    assert config["scenario"]["demand"] == "test"
+
+
+def _strip(rows):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path, quick_config):
+    common = ["--config", str(quick_config), "--scheme", "s2r2l", "--episodes", "3", "--seconds", "1300", "--save-replay-buffers", "--no-progress"]
+    straight = tmp_path / "straight"
+    proc = cli("train", *common, "--out", str(straight))
+    assert proc.returncode == 0, proc.stderr
+
+    killed = tmp_path / "killed"
+    child = subprocess.Popen([*RUN, "train", *common, "--out", str(killed)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    latest = killed / "checkpoints" / "LATEST"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (latest.is_file() and latest.read_text().strip() == "episode-0001"):
+        time.sleep(0.05)
+    time.sleep(1.5)  # well inside the second episode (each takes several seconds)
+    assert child.poll() is None, "the run finished before it could be killed"
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    assert latest.read_text().strip() == "episode-0001"
+    assert len(episodes_csv(killed)) == 1
+
+    resumed = cli("train", "--resume", str(killed), "--no-progress")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "episode 2/3" in resumed.stdout and "episode 1/3" not in resumed.stdout
+    a, b = episodes_csv(straight), episodes_csv(killed)
+    assert [r["episode"] for r in b] == ["0", "1", "2"]
+    # schedules (epsilon, control steps), demand draws and learning continue exactly where they were
+    assert _strip(a) == _strip(b)
+
+
+def test_train_bad_input(tmp_path):
+    for args, message in (
+        (["train", "--scheme", "s3rl"], "unknown scheme"),
+        (["train", "--learners", "pooled"], "unknown learner mode"),
+        (["train", "--self-weight", "-1"], "self_weight"),
+        (["train", "--config", str(tmp_path / "nope.toml")], "does not exist"),
+        (["train", "--resume", str(tmp_path)], "no checkpoint"),
+        (["evaluate", "--checkpoint", str(tmp_path)], "no checkpoint"),
+    ):
+        proc = cli(*args, "--out", str(tmp_path / "o")) if "--resume" not in args else cli(*args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], proc.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text("episodes = [oops")
+    proc = cli("train", "--config", str(bad), "--out", str(tmp_path / "o2"))
+    assert proc.returncode == 2 and "not valid TOML" in proc.stderr
+    unknown = tmp_path / "unknown.toml"
+    unknown.write_text("episodes = 2\n[learner]\nbatchsize = 3\n")
+    proc = cli("train", "--config", str(unknown), "--out", str(tmp_path / "o3"))
+    assert proc.returncode == 2 and "batchsize" in proc.stderr
+
+
+def test_shared_learner_resumes_after_a_kill(tmp_path, quick_config):
+    run = tmp_path / "shared"
+    args = ["train", "--config", str(quick_config), "--learners", "shared", "--episodes", "3", "--seconds", "1300", "--no-progress"]
+    child = subprocess.Popen([*RUN, *args, "--out", str(run)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    latest = run / "checkpoints" / "LATEST"
+    deadline = time.time() + 300
+    while time.time() < deadline and not (latest.is_file() and latest.read_text().strip() == "episode-0001"):
+        time.sleep(0.05)
+    time.sleep(1.5)
+    assert child.poll() is None
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    resumed = cli("train", "--resume", str(run), "--no-progress")
+    assert resumed.returncode == 0, resumed.stderr
+    rows = episodes_csv(run)
+    assert [r["episode"] for r in rows] == ["0", "1", "2"]
+    # the schedules continued: three episodes of 200 control steps each
+    assert [int(r["global_step"]) for r in rows] == [200, 400, 600]
+    assert float(rows[2]["epsilon"]) == pytest.approx(max(0.995**600, 0.05))
+    assert latest.read_text().strip() == "episode-0003"
