@@ -29,6 +29,7 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import PrioritizedDQN, make_learner
 from sb3_tsc.metrics import write_json
 from sb3_tsc.runner.checkpoint import (
+    folder_size_bytes,
     latest_checkpoint,
     load_learners,
     load_runner_state,
@@ -159,7 +160,7 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
                 wall_s=time.perf_counter() - started,
             )
             logger.episode(summary)
-            save_checkpoint(
+            saved = save_checkpoint(
                 run_dir,
                 episode + 1,
                 learners,
@@ -168,11 +169,17 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
             )
             summaries.append(summary)
             if echo:
-                print(_episode_line(summary, config.episodes), flush=True)
+                print(_episode_line(summary, config.episodes) + _size_note(config, saved), flush=True)
     finally:
         logger.close()
         env.close()
     return summaries
+
+
+def _size_note(config: TrainConfig, checkpoint: Path) -> str:
+    if not config.save_replay_buffers:
+        return ""
+    return f", checkpoint with replay buffers {folder_size_bytes(checkpoint) / 1e6:.0f} MB"
 
 
 def _progress_bar(progress: bool, config: TrainConfig, episode: int, start_s: float):
@@ -291,7 +298,7 @@ def _train_shared(config, run_dir, state, checkpoint, progress, echo) -> list[di
             summary.update(epsilon=model.exploration_rate, global_step=clock["global_step"], wall_s=time.perf_counter() - clock["started"])
             clock["started"] = time.perf_counter()
             logger.episode(summary)
-            save_checkpoint(
+            saved = save_checkpoint(
                 run_dir,
                 summary["episode"] + 1,
                 {SHARED: model},
@@ -300,7 +307,7 @@ def _train_shared(config, run_dir, state, checkpoint, progress, echo) -> list[di
             )
             summaries.append(summary)
             if echo:
-                print(_episode_line(summary, config.episodes), flush=True)
+                print(_episode_line(summary, config.episodes) + _size_note(config, saved), flush=True)
 
     class _Stop(BaseCallback):
         def _on_step(self) -> bool:
