@@ -101,6 +101,20 @@ def test_sum_tree_totals_find_updates_and_sampling_frequencies():
     with pytest.raises(ValueError):
         tree.update(np.array([0]), np.array([-1.0]))
 
+    # set_one (the per-insert path) keeps the same sums, also when it lowers a leaf
+    tree = SumTree(6)
+    for i, v in enumerate([1.0, 2.0, 3.0, 4.0, 0.0, 10.0]):
+        tree.set_one(i, v)
+    np.testing.assert_array_equal(tree.tree[1:8], [20, 10, 10, 3, 7, 10, 0])
+    tree.set_one(5, 0.5)
+    tree.set_one(1, 7.0)
+    np.testing.assert_array_equal(tree.tree[1:8], [15.5, 15, 0.5, 8, 7, 0.5, 0])
+    np.testing.assert_array_equal(tree[np.arange(6)], [1, 7, 3, 4, 0, 0.5])
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError):
+            tree.set_one(0, bad)
+    assert tree.total == 15.5
+
     # sampling: frequencies within 5 standard errors of p_i / sum p, zero leaf never drawn
     tree = SumTree(6)
     p = np.array([1.0, 2.0, 3.0, 4.0, 0.0, 10.0])
@@ -302,7 +316,7 @@ def add_transition(model, t, info=None):
     )
 
 
-def fixed_batch(weights=None):
+def fixed_batch(weights=None, discounts=(0.9, 0.9)):
     obs = th.tensor([A["obs"], B["obs"]])
     actions = th.tensor([[A["action"]], [B["action"]]])
     next_obs = th.tensor([A["next_obs"], B["next_obs"]])
@@ -310,11 +324,14 @@ def fixed_batch(weights=None):
     rewards = th.tensor([[A["reward"]], [B["reward"]]])
     if weights is None:
         return ReplayBufferSamples(obs, actions, next_obs, dones, rewards, None)
-    return PrioritizedSamples(obs, actions, next_obs, dones, rewards, th.tensor([[0.9], [0.9]]), th.tensor(weights), np.array([0, 1]))
+    return PrioritizedSamples(obs, actions, next_obs, dones, rewards, th.tensor([[discounts[0]], [discounts[1]]]), th.tensor(weights), np.array([0, 1]))
 
 
-@pytest.mark.parametrize("double_q, loss_a_only, loss_ab, loss_weighted, td_a", [(True, 1.96, 1.48, 0.99, 1.4), (False, 10.24, 5.62, 3.06, 3.2)])
-def test_double_dqn_target_and_loss_with_hand_weights(double_q, loss_a_only, loss_ab, loss_weighted, td_a):
+@pytest.mark.parametrize(
+    "double_q, loss_a_only, loss_ab, loss_weighted, td_a, loss_3_step",
+    [(True, 1.96, 1.48, 0.99, 1.4, 0.87761025), (False, 10.24, 5.62, 3.06, 3.2, 2.30499225)],
+)
+def test_double_dqn_target_and_loss_with_hand_weights(double_q, loss_a_only, loss_ab, loss_weighted, td_a, loss_3_step):
     # unpatched path: a buffer of copies of A, so any sample gives loss (Q - target)^2 of A
     model = tiny_model(double_q, per=False)
     for _ in range(3):
@@ -339,6 +356,16 @@ def test_double_dqn_target_and_loss_with_hand_weights(double_q, loss_a_only, los
     # priorities updated to |td| + 1e-6 (alpha 1): |0.5 - target_A| and |0 - (-1)|
     np.testing.assert_allclose(model.replay_buffer.tree[np.array([0, 1])], [td_a + 1e-6, 1.0 + 1e-6], rtol=1e-5)
 
+    # the bootstrap uses the batch's n-step discount, not gamma: A's window took 3 steps (0.9**3)
+    # double: 1 + .729*1 = 1.729 -> (0.5 - 1.729)^2 = 1.510441; max: 1 + .729*3 = 3.187 -> 7.219969
+    # weighted mean with B's 1: (0.5*1.510441 + 1)/2 = 0.87761025, (0.5*7.219969 + 1)/2 = 2.30499225
+    model = tiny_model(double_q, per=True)
+    add_transition(model, A)
+    add_transition(model, B)
+    model.replay_buffer.sample_prioritized = lambda batch_size, beta, rng=None: fixed_batch([[0.5], [1.0]], (0.729, 0.9))
+    model.train(1, 2)
+    assert model.stats["loss"] == pytest.approx(loss_3_step, rel=1e-5)
+
 
 # ---------------------------------------------------------------------------------------------
 # 6. Dropout only in the fitting pass
@@ -353,7 +380,7 @@ def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
     with th.no_grad():
         noisy = {tuple(model.q_net(th.tensor(obs[None])).numpy().ravel()) for _ in range(20)}
     assert len(noisy) > 1
-    model.q_net.set_training_mode(False)
+    # the net is left in training mode here: q_values / act must switch dropout off themselves
 
     first_q = model.q_values(obs[None])
     first_a = model.act(obs, deterministic=True)
@@ -712,7 +739,8 @@ def test_shared_buffer_rows_windows_weights_and_priorities():
     np.testing.assert_allclose(buffer.buffers[0].tree[np.arange(5)], [1, 2 + eps, 1, 1, 1])
     np.testing.assert_allclose(buffer.buffers[1].tree[np.arange(5)], [1, 1, 1, 1, 0.25 + eps])
     np.testing.assert_allclose(buffer.buffers[2].tree[np.arange(5)], [1, 1, 1, 5 + eps, 1])
-    assert [b.max_priority for b in buffer.buffers] == pytest.approx([2, 1, 5])
+    # new transitions of every agent enter at the maximum over the whole shared memory: 5 + eps
+    assert [b.max_priority for b in buffer.buffers] == pytest.approx([5 + eps] * 3)
 
     # joint sampling in proportion to priority: totals 6, 4.25, 9 of 19.25
     n_batches, size = 200, 64

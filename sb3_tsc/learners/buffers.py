@@ -71,10 +71,10 @@ class SumTree:
             raise ValueError("priorities must be finite and non-negative")
         tree = self.tree
         node = self.leaves + int(index)
-        delta = float(value) - tree[node]
-        while node >= 1:
-            tree[node] += delta
+        tree[node] = float(value)
+        while node > 1:  # recompute each parent exactly (no accumulated rounding)
             node //= 2
+            tree[node] = tree[2 * node] + tree[2 * node + 1]
 
     def find(self, masses: np.ndarray) -> np.ndarray:
         """Leaf index holding each cumulative mass in ``[0, total)``."""
@@ -261,3 +261,7 @@ class SharedPrioritizedBuffer:
         for k in np.unique(indices[:, 0]):
             rows = indices[:, 0] == k
             self.buffers[k].update_priorities(indices[rows, 1], td_errors[rows])
+        # new transitions of every agent enter at the maximum priority of the whole memory
+        top = max(b.max_priority for b in self.buffers)
+        for b in self.buffers:
+            b.max_priority = top

@@ -138,6 +138,16 @@ class PrioritizedDQN(DQN):
         self.episodes_done += 1
         self.exploration_rate = self.learner_config.exploration.epsilon(self.schedule_clock())
 
+    def load_replay_buffer(self, path, truncate_last_traj: bool = True) -> None:
+        """SB3's loader, also for the shared learner's buffer (which is not an SB3 ReplayBuffer)."""
+        from stable_baselines3.common.save_util import load_from_pkl
+
+        buffer = load_from_pkl(path, self.verbose)
+        if isinstance(buffer, SharedPrioritizedBuffer):
+            self.replay_buffer = buffer
+            return
+        super().load_replay_buffer(path, truncate_last_traj)
+
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "step_hook"]
 
@@ -202,6 +212,7 @@ class PrioritizedDQN(DQN):
         self.policy.set_training_mode(False)  # dropout only in the fitting pass
         self._n_updates += gradient_steps
         self.learning_steps += 1
+        self.exploration_rate = self.learner_config.exploration.epsilon(self.schedule_clock())
         self.stats = {
             "loss": float(np.mean(losses)),
             "td_error_abs": float(np.mean(td_abs)),
