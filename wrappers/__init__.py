@@ -17,6 +17,7 @@ from sb3_tsc.errors import ConfigError
 from wrappers.idql import LocalScheme
 from wrappers.s2r2l import SharedRewards, weighted_reward
 from wrappers.s2rl import SharedObservations
+from wrappers.scaling import ScaledRewards
 
 SCHEMES = ("idql", "s2rl", "s2r2l")
 DEFAULT_SELF_WEIGHT = 2.0
@@ -43,4 +44,4 @@ def apply_scheme(env: ParallelEnv, scheme: str, self_weight: float = DEFAULT_SEL
     raise ConfigError(f"unknown scheme '{scheme}'; choose one of {', '.join(SCHEMES)}")
 
 
-__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "SharedObservations", "SharedRewards", "weighted_reward"]
+__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "SharedObservations", "SharedRewards", "weighted_reward", "ScaledRewards"]

@@ -42,6 +42,9 @@ class TrainConfig:
         16 x 1e5 transitions of up to 55 floats is several hundred MB).
     torch_threads:
         Threads per learner process (1: small batched MLP updates are far slower with more here).
+    reward_scale:
+        The learners see ``reward * reward_scale`` (thesis: 1, unscaled); logged reward sums and
+        metrics are unscaled.
     env, learner:
         Environment and learner settings.
     """
@@ -58,6 +61,7 @@ class TrainConfig:
     cols: int = 4
     save_replay_buffers: bool = False
     torch_threads: int = 1
+    reward_scale: float = 1.0
     env: EnvConfig = field(default_factory=EnvConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
@@ -70,6 +74,8 @@ class TrainConfig:
             raise ConfigError(f"unknown learner mode '{self.learners}'; choose one of {', '.join(LEARNER_MODES)}")
         if self.episodes < 1:
             raise ConfigError(f"episodes={self.episodes} must be at least 1")
+        if not self.reward_scale > 0:
+            raise ConfigError(f"reward_scale={self.reward_scale} must be positive")
         if not self.self_weight >= 0:
             raise ConfigError(f"self_weight={self.self_weight} is invalid; give a non-negative weight (thesis: 2)")
 

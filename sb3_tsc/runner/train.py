@@ -40,7 +40,7 @@ from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.monitor import EpisodeMonitor
 from sb3_tsc.scenario import GridScenario, GridSpec, schedule_by_name
-from wrappers import apply_scheme
+from wrappers import ScaledRewards, apply_scheme
 
 SHARED = "shared"
 
@@ -50,6 +50,11 @@ def make_training_env(config: TrainConfig, run_dir: Path, demand: str, tripinfo:
     scenario = GridScenario(spec=GridSpec(rows=config.rows, cols=config.cols), demand=schedule_by_name(demand))
     base = TrafficSignalEnv(scenario, config.env, work_dir=Path(run_dir) / "sumo", tripinfo=tripinfo)
     return base, apply_scheme(base, config.scheme, config.self_weight)
+
+
+def _scaled(env, config: TrainConfig):
+    """Reward scaling for the learners, above the monitor so logged reward sums stay unscaled."""
+    return ScaledRewards(env, config.reward_scale) if config.reward_scale != 1.0 else env
 
 
 def learner_seed(seed: int, index: int) -> int:
@@ -117,7 +122,7 @@ def _episode_line(summary: dict[str, Any], episodes: int) -> str:
 def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
     base, scheme_env = make_training_env(config, run_dir, config.train_demand)
     first_episode = state["episodes_done"] if state else 0
-    env = EpisodeMonitor(scheme_env, config.seed, first_episode)
+    env = _scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config)
     agents = list(base.possible_agents)
     spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
     if checkpoint is not None:
@@ -153,7 +158,7 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
                 bar.close()
             for learner in learners.values():
                 learner.on_episode_end()
-            summary = dict(env.last_summary)
+            summary = dict(find_wrapper(env, EpisodeMonitor).last_summary)
             summary.update(
                 epsilon=float(np.mean([m.exploration_rate for m in learners.values()])),
                 global_step=global_step,
@@ -242,7 +247,7 @@ def _train_shared(config, run_dir, state, checkpoint, progress, echo) -> list[di
     _base, scheme_env = make_training_env(config, run_dir, config.train_demand)
     first_episode = state["episodes_done"] if state else 0
     finished: list[dict[str, Any]] = []
-    par_env = shared_env_stack(EpisodeMonitor(scheme_env, config.seed, first_episode), config.agent_id_feature)
+    par_env = shared_env_stack(_scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config), config.agent_id_feature)
     vec = supersuit.pettingzoo_env_to_vec_env_v1(par_env)
     vec = supersuit.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
     # concat_vec_envs_v1 steps a pickled copy of the stack: find the monitor that actually runs
