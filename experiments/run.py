@@ -262,6 +262,26 @@ def cmd_main(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from sb3_tsc.reproduce import execute, load_plan, plan_runs, scale_from_plan
+    from sb3_tsc.reproduce.report import write_reports
+
+    plan = load_plan(args.plan)
+    scale = scale_from_plan(plan, args.scale)
+    runs = plan_runs(args.experiments, scale, plan)
+    out = Path(args.out)
+    print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} worker(s), into {out}", flush=True)
+    status = execute(runs, out, CONFIGS, workers=args.workers)
+    failed = [k for k, v in status.items() if not v.startswith(("finished", "skipped (finished)"))]
+    written = write_reports(args.experiments, out, scale, plan)
+    for path in written:
+        print(f"written: {path}")
+    if failed:
+        print(f"{len(failed)} run(s) did not finish: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="run.py", description="sb3-tsc: traffic-signal control on SUMO")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -291,6 +311,14 @@ def make_parser() -> argparse.ArgumentParser:
     _add_episode_args(ev, default_seconds=None)
     _add_scenario_args(ev)
     ev.set_defaults(func=cmd_evaluate)
+
+    rp = sub.add_parser("reproduce", help="the experiments of thesis section 5.6 (skips runs already finished)")
+    rp.add_argument("experiments", nargs="+", choices=["weights", "training", "testing", "sensitivity", "tsne", "all"])
+    rp.add_argument("--scale", default="reduced", help="quick, reduced (default) or paper")
+    rp.add_argument("--out", default="results", help="results root (default results/)")
+    rp.add_argument("--workers", type=_positive(int), help="parallel runs (default: one per core)")
+    rp.add_argument("--plan", default=str(CONFIGS / "reproduce.toml"), help="experiment plan (default experiments/configs/reproduce.toml)")
+    rp.set_defaults(func=cmd_reproduce)
 
     cp = sub.add_parser("compare", help="several controllers on the same scenario, tabulated")
     cp.add_argument("--controllers", nargs="+", default=["max-pressure", "fixed-time"], help="controllers to compare")

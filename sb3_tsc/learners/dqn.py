@@ -160,6 +160,14 @@ class PrioritizedDQN(DQN):
             obs = th.from_numpy(np.ascontiguousarray(observations, dtype=np.float32)).to(self.device)
             return self.q_net(obs.reshape(-1, *self.observation_space.shape)).cpu().numpy()
 
+    def first_layer_activations(self, observations: np.ndarray) -> np.ndarray:
+        """Output of the first layer and its ReLU (dropout off) for a batch of observations."""
+        if self.q_net.training:
+            self.q_net.set_training_mode(False)
+        with th.inference_mode():
+            obs = th.from_numpy(np.ascontiguousarray(observations, dtype=np.float32)).to(self.device)
+            return self.q_net.features_extractor(obs.reshape(-1, *self.observation_space.shape)).cpu().numpy()
+
     def act(self, observation: np.ndarray, deterministic: bool = False) -> int:
         """Epsilon-greedy action for one observation (greedy when ``deterministic``)."""
         if not deterministic and np.random.rand() < self.exploration_rate:

@@ -152,6 +152,7 @@ def evaluate_checkpoint(
     progress: bool = True,
     overwrite: bool = False,
     label: str | None = None,
+    record_activations: bool = False,
 ) -> dict[str, Any]:
     """Greedy evaluation of trained learners: no exploration, dropout off.
 
@@ -171,6 +172,9 @@ def evaluate_checkpoint(
         Episode seed (default: the run's seed).
     label:
         Name in the summary (default: the scheme, e.g. ``s2r2l``).
+    record_activations:
+        Save every agent's first-layer activations and chosen stage at each control step to
+        ``activations.npz`` (keys ``<agent>/features``, ``<agent>/stage``), e.g. for t-SNE.
     """
     import numpy as np
 
@@ -198,16 +202,28 @@ def evaluate_checkpoint(
     if train_cfg.learners == SHARED:
         env = shared_env_stack(env, train_cfg.agent_id_feature)
         model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
+        nets = {a: model for a in agents}
 
-        def choose(obs):
+        def greedy(obs):
             q = model.q_values(np.stack([obs[a] for a in agents]))
             return {a: int(q[k].argmax()) for k, a in enumerate(agents)}
 
     else:
-        learners = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
+        nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
 
-        def choose(obs):
-            return {a: learners[a].act(obs[a], deterministic=True) for a in agents}
+        def greedy(obs):
+            return {a: nets[a].act(obs[a], deterministic=True) for a in agents}
+
+    recorded: dict[str, list] = {}
+
+    def choose(obs):
+        actions = greedy(obs)
+        if record_activations:
+            for a in agents:
+                features = nets[a].first_layer_activations(obs[a][None])[0]
+                recorded.setdefault(f"{a}/features", []).append(features)
+                recorded.setdefault(f"{a}/stage", []).append(actions[a])
+        return actions
 
     name = label or train_cfg.scheme
     run_config = {
@@ -219,4 +235,7 @@ def evaluate_checkpoint(
         "scenario": scenario.describe(),
         **_provenance(),
     }
-    return run_episode(env, choose, name, out, run_config, env_cfg.seed, progress)
+    summary = run_episode(env, choose, name, out, run_config, env_cfg.seed, progress)
+    if record_activations:
+        np.savez_compressed(out / "activations.npz", **{k: np.asarray(v) for k, v in recorded.items()})
+    return summary

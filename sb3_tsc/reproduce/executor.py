@@ -1,0 +1,146 @@
+"""Run a set of runs in parallel processes, each writing only its own folder.
+
+Every run executes in a fresh process (libsumo allows one simulation per process), as many at a
+time as there are workers. A finished run leaves ``run.json`` with ``"status": "finished"`` and is
+skipped next time; an interrupted training resumes from its last checkpoint; a failed run is
+reported, the runs that need it are skipped, and all others go on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import multiprocessing as mp
+import os
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+from sb3_tsc.metrics import write_json
+from sb3_tsc.reproduce.runsets import RunSpec
+
+FINISHED = "finished"
+
+
+def run_status(root: Path, run: RunSpec) -> str | None:
+    """``finished``, ``failed`` or None (not run, or interrupted)."""
+    marker = Path(root) / run.key / "run.json"
+    if not marker.is_file():
+        return None
+    data = json.loads(marker.read_text())
+    if data.get("params") != _jsonable(run.params):
+        from sb3_tsc.errors import ConfigError
+
+        raise ConfigError(f"'{marker.parent}' holds a run with other settings; choose another --out or remove it")
+    return data.get("status")
+
+
+def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
+    return json.loads(json.dumps(params))
+
+
+def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
+    """Execute one run in this process; return its wall time. Raises on failure."""
+    import torch
+
+    torch.set_num_threads(1)
+    from sb3_tsc.controllers import make_controller
+    from sb3_tsc.env import EnvConfig, SignalTiming
+    from sb3_tsc.runner.checkpoint import latest_checkpoint
+    from sb3_tsc.runner.config import load_config
+    from sb3_tsc.runner.evaluate import evaluate_checkpoint, evaluate_controller
+    from sb3_tsc.runner.train import train
+    from sb3_tsc.scenario import GridScenario, schedule_by_name
+
+    started = time.perf_counter()
+    out = Path(root) / run.key
+    p = run.params
+    if run.kind == "train":
+        if latest_checkpoint(out) is not None:
+            train(None, out, resume=True, progress=False, echo=False)
+        else:
+            config = load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
+                scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
+            )
+            train(config, out, progress=False, echo=False)
+    elif run.kind == "evaluate":
+        evaluate_checkpoint(
+            Path(root) / p["checkpoint"],
+            out,
+            demand=p.get("demand", "test"),
+            seconds=p["seconds"],
+            max_green_s=p.get("max_green_s"),
+            seed=p["seed"],
+            progress=False,
+            overwrite=True,
+            record_activations=p.get("record_activations", False),
+        )
+    elif run.kind == "controller":
+        timing = SignalTiming(max_green_s=p.get("max_green_s", 60.0))
+        config = EnvConfig(timing=timing, episode_s=p["seconds"], seed=p["seed"])
+        scenario = GridScenario(demand=schedule_by_name(p.get("demand", "test")))
+        evaluate_controller(make_controller(p["controller"]), p["controller"], scenario, config, out, progress=False, overwrite=True)
+    else:
+        raise ValueError(f"unknown run kind {run.kind!r}")
+    wall = time.perf_counter() - started
+    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": p, "wall_s": wall})
+    return wall
+
+
+def execute(runs: list[RunSpec], root: str | Path, configs_dir: str | Path, workers: int | None = None, echo: bool = True) -> dict[str, str]:
+    """Execute ``runs`` (skipping finished ones) with up to ``workers`` processes; return key -> status."""
+    root = Path(root)
+    workers = workers or os.cpu_count() or 1
+    status: dict[str, str] = {}
+    pending: dict[str, RunSpec] = {}
+    for run in runs:
+        if run_status(root, run) == FINISHED:
+            status[run.key] = "skipped (finished)"
+        else:
+            pending[run.key] = run
+    total = len(pending)
+    if echo and status:
+        print(f"{len(status)} run(s) already finished, {total} to go", flush=True)
+    done_count = 0
+    ctx = mp.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, max_tasks_per_child=1) as pool:
+        running: dict[cf.Future, RunSpec] = {}
+
+        def ready(run: RunSpec) -> bool:
+            return all(status.get(k) in ("finished", "skipped (finished)") for k in run.needs)
+
+        while pending or running:
+            # runs whose needs failed are skipped
+            for key, run in list(pending.items()):
+                if any(status.get(k, "").startswith(("failed", "skipped (needs")) for k in run.needs):
+                    status[key] = "skipped (needs a failed run)"
+                    del pending[key]
+                    done_count += 1
+                    if echo:
+                        print(f"[{done_count}/{total}] skipped {key}: it needs a failed run", flush=True)
+            for key, run in list(pending.items()):
+                if len(running) >= workers:
+                    break
+                if ready(run):
+                    running[pool.submit(execute_run, run, str(root), str(configs_dir))] = run
+                    del pending[key]
+            if not running:
+                break
+            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for future in finished:
+                run = running.pop(future)
+                done_count += 1
+                try:
+                    wall = future.result()
+                    status[run.key] = "finished"
+                    if echo:
+                        print(f"[{done_count}/{total}] finished {run.key} ({wall:.0f} s)", flush=True)
+                except Exception as exc:  # a failed run is reported; the others go on
+                    status[run.key] = f"failed: {exc}"
+                    marker = root / run.key
+                    marker.mkdir(parents=True, exist_ok=True)
+                    write_json(marker / "run.json", {"status": "failed", "kind": run.kind, "params": run.params, "error": "".join(traceback.format_exception_only(exc)).strip()})
+                    if echo:
+                        print(f"[{done_count}/{total}] FAILED {run.key}: {exc}", flush=True)
+    return status

@@ -1,0 +1,172 @@
+"""The experiments of thesis section 5.6 as declared sets of runs.
+
+``experiments/configs/reproduce.toml`` declares each experiment (which schemes, weights, configs,
+max greens, seeds) and the scales; :func:`plan_runs` expands them into :class:`RunSpec` items with
+a folder each under the results root. Trained models are shared: testing, sensitivity and t-SNE
+evaluate the runs of ``training/`` (and ``weights/`` trains its own S2R2L per weight).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sb3_tsc.errors import ConfigError
+
+EXPERIMENTS = ("weights", "training", "testing", "sensitivity", "tsne")
+KINDS = ("train", "evaluate", "controller")
+
+
+@dataclass(frozen=True)
+class Scale:
+    """Episode lengths, episode count and seeds of a scale."""
+
+    name: str
+    train_episode_s: float
+    train_episodes: int
+    eval_episode_s: float
+    seeds: tuple[int, ...]
+
+    def describe(self) -> str:
+        return (
+            f"scale '{self.name}': {self.train_episodes} training episodes of {self.train_episode_s:g} s "
+            f"(train demand), evaluation episodes of {self.eval_episode_s:g} s (test demand), "
+            f"seeds [{', '.join(str(s) for s in self.seeds)}]"
+        )
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of an experiment.
+
+    ``key`` is its folder relative to the results root; ``kind`` is ``train`` (a training run),
+    ``evaluate`` (greedy evaluation of the training run ``params['checkpoint']``) or ``controller``
+    (a rule-based controller); ``needs`` lists the keys that must finish first.
+    """
+
+    key: str
+    kind: str
+    params: dict[str, Any] = field(hash=False)
+    needs: tuple[str, ...] = ()
+
+
+def load_plan(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"experiment plan '{path}' does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"experiment plan '{path}' is not valid TOML ({exc})") from None
+
+
+def scale_from_plan(plan: dict[str, Any], name: str) -> Scale:
+    scales = plan.get("scales", {})
+    if name not in scales:
+        raise ConfigError(f"unknown scale '{name}'; choose one of {', '.join(scales)}")
+    s = scales[name]
+    return Scale(name, float(s["train_episode_s"]), int(s["train_episodes"]), float(s["eval_episode_s"]), tuple(int(x) for x in s["seeds"]))
+
+
+def _seeds(section: dict[str, Any], scale: Scale) -> tuple[int, ...]:
+    choice = section.get("seeds", "all")
+    if choice == "first":
+        return scale.seeds[:1]
+    if choice == "all":
+        return scale.seeds
+    raise ConfigError(f"seeds must be 'first' or 'all', not {choice!r}")
+
+
+def _train(config: str, scheme: str, seed: int, scale: Scale, key: str, self_weight: float | None = None) -> RunSpec:
+    params = {
+        "config": config,
+        "scheme": scheme,
+        "seed": seed,
+        "episodes": scale.train_episodes,
+        "episode_s": scale.train_episode_s,
+    }
+    if self_weight is not None:
+        params["self_weight"] = self_weight
+    return RunSpec(key, "train", params)
+
+
+def _evaluate(key: str, checkpoint: str, scale: Scale, seed: int, **extra: Any) -> RunSpec:
+    return RunSpec(key, "evaluate", {"checkpoint": checkpoint, "seconds": scale.eval_episode_s, "seed": seed, **extra}, (checkpoint,))
+
+
+def _controller(key: str, name: str, scale: Scale, seed: int, **extra: Any) -> RunSpec:
+    return RunSpec(key, "controller", {"controller": name, "seconds": scale.eval_episode_s, "seed": seed, **extra})
+
+
+def training_key(config: str, scheme: str, seed: int) -> str:
+    return f"training/{config}/{scheme}/seed{seed}"
+
+
+def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
+    """The runs of one experiment, including the trainings its evaluations need."""
+    if name not in EXPERIMENTS:
+        raise ConfigError(f"unknown experiment '{name}'; choose one of {', '.join(EXPERIMENTS)} or all")
+    sec = plan.get(name, {})
+    runs: list[RunSpec] = []
+    seeds = _seeds(sec, scale)
+    if name == "weights":
+        for config in sec["configs"]:
+            for seed in seeds:
+                for n in sec["self_weights"]:
+                    base = f"weights/{config}/n{n:g}/seed{seed}"
+                    runs.append(_train(config, "s2r2l", seed, scale, f"{base}/train", self_weight=float(n)))
+                    runs.append(_evaluate(f"{base}/test", f"{base}/train", scale, seed))
+    elif name == "training":
+        for config in sec["configs"]:
+            for scheme in sec["schemes"]:
+                for seed in seeds:
+                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed)))
+    elif name == "testing":
+        for config in sec["configs"]:
+            for scheme in sec["schemes"]:
+                for seed in seeds:
+                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed)))
+                    runs.append(_evaluate(f"testing/{config}/{scheme}/seed{seed}", training_key(config, scheme, seed), scale, seed))
+        for controller in sec["controllers"]:
+            for seed in seeds:
+                runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed))
+    elif name == "sensitivity":
+        for config in sec["configs"]:
+            for seed in seeds:
+                trained = training_key(config, "s2r2l", seed)
+                runs.append(_train(config, "s2r2l", seed, scale, trained))
+                for g in sec["max_green_s"]:
+                    runs.append(_evaluate(f"sensitivity/{config}/s2r2l/seed{seed}/max_green_{g:g}", trained, scale, seed, max_green_s=float(g)))
+        for controller in sec["controllers"]:
+            for seed in seeds:
+                for g in sec["max_green_s"]:
+                    runs.append(_controller(f"sensitivity/controllers/{controller}/seed{seed}/max_green_{g:g}", controller, scale, seed, max_green_s=float(g)))
+    elif name == "tsne":
+        for config in sec["configs"]:
+            for seed in seeds:
+                trained = training_key(config, "s2r2l", seed)
+                runs.append(_train(config, "s2r2l", seed, scale, trained))
+                runs.append(_evaluate(f"tsne/{config}/s2r2l/seed{seed}", trained, scale, seed, record_activations=True))
+    return runs
+
+
+# "all" runs the scheme comparison first, so that an interrupted sweep has its main results
+ALL_ORDER = ("testing", "training", "sensitivity", "tsne", "weights")
+
+
+def plan_runs(names: list[str], scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
+    """Runs of several experiments, each key once, in execution order.
+
+    Rule-based controllers come first (cheap, need nothing); every evaluation follows the
+    training it needs, so results complete one by one rather than all at the end.
+    """
+    if "all" in names:
+        names = list(ALL_ORDER)
+    seen: dict[str, RunSpec] = {}
+    for name in names:
+        for run in experiment_runs(name, scale, plan):
+            seen.setdefault(run.key, run)
+    runs = list(seen.values())
+    return [r for r in runs if r.kind == "controller"] + [r for r in runs if r.kind != "controller"]
