@@ -1,10 +1,378 @@
-"""Tables and figures of the reproduced experiments (filled in per experiment)."""
+"""Tables (CSV and Markdown) and figures (PNG) of the reproduced experiments.
+
+Every figure's caption states the scale it was run at. Experiments with no finished runs are
+skipped, so the report can be written at any point of an interrupted sweep.
+"""
 
 from __future__ import annotations
 
+import csv
+import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 
-def write_reports(experiments: list[str], root: Path, scale: Any, plan: dict[str, Any]) -> list[Path]:
-    return []
+from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.reproduce.runsets import Scale
+from sb3_tsc.reproduce.tables import (
+    METRICS,
+    intersection_table,
+    load_summaries,
+    markdown_table,
+    mean_spread,
+    read_episodes_csv,
+    read_metrics_csv,
+    write_csv,
+)
+
+REFERENCE = Path(__file__).resolve().parents[2] / "experiments" / "reference"
+SCHEMES = ("idql", "s2rl", "s2r2l")
+CONTROLLERS = ("max-pressure", "fixed-time")
+SERIES = [("avg_delay_s", "average delay (s)"), ("queue_veh", "queued vehicles"), ("fuel_ml_s", "fuel rate (ml/s)")]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _caption(fig, text: str) -> None:
+    fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=7, wrap=True)
+
+
+def _seed_dirs(folder: Path) -> list[Path]:
+    return sorted(p for p in Path(folder).glob("seed*") if p.is_dir())
+
+
+def _reference(name: str) -> dict[str, dict[str, str]]:
+    path = REFERENCE / name
+    if not path.is_file():
+        return {}
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    key = "intersection" if "intersection" in rows[0] else None
+    if key:
+        return {r[key]: r for r in rows}
+    return {f"{r['controller']}@{float(r['max_green_s']):g}": r for r in rows}
+
+
+# -- testing (Figs. 18, 19; Tables 4, 5) ---------------------------------------------------------------
+
+
+def testing_groups(root: Path, config: str) -> dict[str, list[dict[str, Any]]]:
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for c in CONTROLLERS:
+        runs = load_summaries(_seed_dirs(root / "testing" / "controllers" / c))
+        if runs:
+            groups[c] = runs
+    for s in SCHEMES:
+        runs = load_summaries(_seed_dirs(root / "testing" / config / s))
+        if runs:
+            groups[s] = runs
+    return groups
+
+
+def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    written: list[Path] = []
+    out = root / "testing"
+    summary_rows = []
+    for config in plan.get("testing", {}).get("configs", []):
+        groups = testing_groups(root, config)
+        if not any(s in groups for s in SCHEMES):
+            continue
+        for name, runs in groups.items():
+            row: dict[str, Any] = {"config": config if name in SCHEMES else "-", "controller": name, "seeds": len(runs)}
+            for key, _label in METRICS:
+                row[key], row[f"{key}_sd"], _n = mean_spread(r[key] for r in runs)
+            if not (name in CONTROLLERS and any(r["controller"] == name for r in summary_rows)):
+                summary_rows.append(row)
+        for quantity, table, ref_file, ref_suffix in (
+            ("delay_s", "table4_delay", "thesis_table4_delay.csv", "delay_s"),
+            ("queue_veh", "table5_queue", "thesis_table5_queue.csv", "queue_veh"),
+        ):
+            if "max-pressure" not in groups:
+                continue
+            cols = ["max-pressure", *[s for s in SCHEMES if s in groups]]
+            rows = intersection_table({k: groups[k] for k in cols}, quantity)
+            ref = _reference(ref_file)
+            for row in rows:
+                r = ref.get(row["intersection"])
+                if r:
+                    mp = float(r[f"mp_{ref_suffix}"])
+                    for s in SCHEMES:
+                        row[f"thesis_{s}_vs_mp_pct"] = (mp - float(r[f"{s}_{ref_suffix}"])) / mp * 100.0
+            written.append(write_csv(out / f"{table}_{config}.csv", rows))
+            columns = [("intersection", "")] + [(c, c.upper() if c in SCHEMES else "MP") for c in cols]
+            columns += [(f"{s}_vs_max-pressure_pct", f"{s.upper()} vs MP %") for s in SCHEMES if s in groups]
+            columns += [(f"thesis_{s}_vs_mp_pct", f"thesis {s.upper()} vs MP %") for s in SCHEMES]
+            unit = "s/veh" if quantity == "delay_s" else "veh"
+            head = (
+                f"# {'Table 4: intersection-level average delay' if quantity == 'delay_s' else 'Table 5: intersection-level average queue'} "
+                f"({unit}), config '{config}'\n\nMean over {len(groups['max-pressure'])} seed(s); {scale.describe()}. "
+                "% improvement = (MP - scheme) / MP x 100, positive = better than Max Pressure.\n\n"
+            )
+            md = out / f"{table}_{config}.md"
+            atomic_write_text(md, head + markdown_table(rows, columns))
+            written.append(md)
+        written += _figure_testing(root, config, groups, scale)
+    if summary_rows:
+        written.append(write_csv(out / "summary.csv", summary_rows))
+        columns = [("config", "config"), ("controller", "controller"), ("seeds", "seeds")]
+        for key, label in METRICS:
+            columns += [(key, label), (f"{key}_sd", "sd")]
+        md = out / "summary.md"
+        atomic_write_text(md, f"# Test demand, whole episode: mean and sd over seeds\n\n{scale.describe()}\n\n" + markdown_table(summary_rows, columns))
+        written.append(md)
+    return written
+
+
+def _mean_series(folders: list[Path], column: str) -> tuple[np.ndarray, np.ndarray] | None:
+    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "metrics.csv").is_file()]
+    if not series:
+        return None
+    n = min(len(s["time_s"]) for s in series)
+    return series[0]["time_s"][:n], np.nanmean([s[column][:n] for s in series], axis=0)
+
+
+def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Scale) -> list[Path]:
+    plt = _plt()
+    written = []
+    folders = {
+        name: _seed_dirs(root / "testing" / ("controllers" if name in CONTROLLERS else config) / name) for name in groups
+    }
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    for ax, (column, label) in zip(axes, SERIES):
+        for name, dirs in folders.items():
+            got = _mean_series(dirs, column)
+            if got is not None:
+                t, y = got
+                # 5-minute moving mean to make the periods readable
+                k = max(1, int(300 / max(1.0, t[1] - t[0]))) if len(t) > 1 else 1
+                ax.plot(t, np.convolve(y, np.ones(k) / k, mode="same"), label=name, lw=1)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=5, fontsize=8)
+    axes[-1].set_xlabel("simulated time (s)")
+    fig.suptitle(f"Test demand: three metrics over the episode (config '{config}', mean over seeds)")
+    _caption(fig, scale.describe() + "; 300 s moving mean")
+    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
+    path = root / "testing" / f"fig18_test_timeseries_{config}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, name in zip(axes, ("s2r2l", "max-pressure")):
+        if name not in folders:
+            continue
+        for column, label in SERIES:
+            got = _mean_series(folders[name], column)
+            if got is None:
+                continue
+            t, y = got
+            lo, hi = np.nanmin(y), np.nanmax(y)
+            ax.plot(t, (y - lo) / (hi - lo) if hi > lo else y * 0, label=label, lw=1)
+        ax.set_title(name)
+        ax.set_xlabel("simulated time (s)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("normalised to [0, 1]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Normalised metrics of S2R2L and Max Pressure on the test demand (config '{config}')")
+    _caption(fig, scale.describe())
+    fig.tight_layout(rect=(0, 0.04, 1, 0.95))
+    path = root / "testing" / f"fig19_normalised_{config}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+    return written
+
+
+# -- training (Fig. 17) --------------------------------------------------------------------------------
+
+
+def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    from scipy import stats
+
+    plt = _plt()
+    written = []
+    for config in plan.get("training", {}).get("configs", []):
+        curves = {}
+        for scheme in SCHEMES:
+            runs = [read_episodes_csv(d / "episodes.csv") for d in _seed_dirs(root / "training" / config / scheme) if (d / "episodes.csv").is_file()]
+            runs = [r for r in runs if r]
+            if runs:
+                curves[scheme] = runs
+        if not curves:
+            continue
+        fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+        rows = []
+        for ax, (column, label) in zip(axes, (("mean_avg_delay_s", "average delay (s)"), ("mean_queue_veh", "queued vehicles"), ("mean_fuel_ml_s", "fuel rate (ml/s)"))):
+            for scheme, runs in curves.items():
+                n_ep = min(len(r["episode"]) for r in runs)
+                y = np.array([r[column][:n_ep] for r in runs])
+                mean = y.mean(axis=0)
+                x = np.arange(1, n_ep + 1)
+                ax.plot(x, mean, label=f"{scheme} ({len(runs)} seeds)")
+                if len(runs) > 1:
+                    half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
+                    ax.fill_between(x, mean - half, mean + half, alpha=0.2)
+                for e in range(n_ep):
+                    rows.append({"config": config, "scheme": scheme, "episode": e + 1, "metric": column, "mean": float(mean[e]), "sd": float(y[:, e].std(ddof=1)) if len(runs) > 1 else 0.0, "seeds": len(runs)})
+            ax.set_xlabel("training episode")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8)
+        fig.suptitle(f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band")
+        _caption(fig, scale.describe())
+        fig.tight_layout(rect=(0, 0.05, 1, 0.94))
+        path = root / "training" / f"fig17_training_{config}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written += [path, write_csv(root / "training" / f"curves_{config}.csv", rows)]
+    return written
+
+
+# -- weights (Fig. 16) ---------------------------------------------------------------------------------
+
+
+def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    plt = _plt()
+    sec = plan.get("weights", {})
+    written = []
+    for config in sec.get("configs", []):
+        data, rows = {}, []
+        for n in sec.get("self_weights", []):
+            dirs = [d / "test" for d in _seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "metrics.csv").is_file()]
+            if not dirs:
+                continue
+            series = [read_metrics_csv(d / "metrics.csv") for d in dirs]
+            data[n] = {c: np.concatenate([s[c] for s in series]) for c, _l in SERIES}
+            summaries = load_summaries(dirs)
+            row = {"self_weight": n, "seeds": len(dirs)}
+            for c, _l in SERIES:
+                q1, med, q3 = np.nanpercentile(data[n][c], [25, 50, 75])
+                row[f"{c}_median"], row[f"{c}_q1"], row[f"{c}_q3"] = float(med), float(q1), float(q3)
+            row["throughput_veh_h"] = mean_spread(s["throughput_veh_h"] for s in summaries)[0]
+            row["dropped"] = mean_spread(s["dropped"] for s in summaries)[0]
+            rows.append(row)
+        if not data:
+            continue
+        fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+        labels = [f"{n:g}" for n in data]
+        for ax, (column, label) in zip(axes, SERIES):
+            ax.boxplot([data[n][column] for n in data], showfliers=False)
+            ax.set_xticks(range(1, len(labels) + 1), labels)
+            ax.set_xlabel("self weight n")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"S2R2L with different self weights on the test demand (config '{config}'): metrics over the episode")
+        _caption(fig, scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers")
+        fig.tight_layout(rect=(0, 0.05, 1, 0.94))
+        path = root / "weights" / f"fig16_weights_{config}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        columns = [("self_weight", "n"), ("seeds", "seeds")]
+        columns += [(f"{c}_median", f"{l} median") for c, l in SERIES]
+        columns += [("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped")]
+        md = root / "weights" / f"weights_{config}.md"
+        atomic_write_text(md, f"# S2R2L self weight sweep, config '{config}'\n\n{scale.describe()}\n\n" + markdown_table(rows, columns, digits=2))
+        written += [path, write_csv(root / "weights" / f"weights_{config}.csv", rows), md]
+    return written
+
+
+# -- sensitivity (Table 6) -----------------------------------------------------------------------------
+
+
+def report_sensitivity(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    sec = plan.get("sensitivity", {})
+    ref = _reference("thesis_table6_max_green.csv")
+    rows = []
+    for config in sec.get("configs", []):
+        for g in sec.get("max_green_s", []):
+            for name, base in [("s2r2l", root / "sensitivity" / config / "s2r2l")] + [
+                (c, root / "sensitivity" / "controllers" / c) for c in sec.get("controllers", [])
+            ]:
+                runs = load_summaries(d / f"max_green_{g:g}" for d in _seed_dirs(base))
+                if not runs:
+                    continue
+                row: dict[str, Any] = {"config": config if name == "s2r2l" else "-", "controller": name, "max_green_s": g, "seeds": len(runs)}
+                for key in ("mean_avg_delay_s", "mean_queue_veh", "mean_fuel_ml_s", "throughput_veh_h", "dropped"):
+                    row[key] = mean_spread(r[key] for r in runs)[0]
+                t = ref.get(f"{'max_pressure' if name == 'max-pressure' else name}@{g:g}")
+                if t:
+                    row["thesis_delay_s"], row["thesis_queue_veh"], row["thesis_fuel_ml_s"] = (
+                        float(t["avg_delay_s"]), float(t["network_queue_veh"]), float(t["fuel_ml_s"])
+                    )
+                if not any(r["controller"] == name and r["max_green_s"] == g and name != "s2r2l" for r in rows):
+                    rows.append(row)
+    if not rows:
+        return []
+    columns = [("config", "config"), ("controller", "controller"), ("max_green_s", "max green (s)"), ("seeds", "seeds"),
+               ("mean_avg_delay_s", "avg delay (s)"), ("mean_queue_veh", "queue (veh)"), ("mean_fuel_ml_s", "fuel (ml/s)"),
+               ("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped"),
+               ("thesis_delay_s", "thesis delay"), ("thesis_queue_veh", "thesis queue"), ("thesis_fuel_ml_s", "thesis fuel")]
+    md = root / "sensitivity" / "table6_max_green.md"
+    atomic_write_text(md, f"# Table 6: maximum green sensitivity on the test demand\n\n{scale.describe()}\n\n" + markdown_table(rows, columns))
+    return [write_csv(root / "sensitivity" / "table6_max_green.csv", rows), md]
+
+
+# -- t-SNE (Fig. 20) -----------------------------------------------------------------------------------
+
+
+def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    from sklearn.manifold import TSNE
+
+    plt = _plt()
+    written = []
+    for config in plan.get("tsne", {}).get("configs", []):
+        for seed_dir in _seed_dirs(root / "tsne" / config / "s2r2l"):
+            path = seed_dir / "activations.npz"
+            if not path.is_file():
+                continue
+            data = np.load(path)
+            agents = sorted({k.split("/")[0] for k in data.files})
+            rows = sorted({a[1] for a in agents})
+            cols = sorted({a[2] for a in agents})
+            fig, axes = plt.subplots(len(rows), len(cols), figsize=(3 * len(cols), 3 * len(rows)), squeeze=False)
+            for agent in agents:
+                ax = axes[rows.index(agent[1])][cols.index(agent[2])]
+                x, stage = data[f"{agent}/features"], data[f"{agent}/stage"]
+                emb = TSNE(n_components=2, perplexity=min(30.0, max(5.0, (len(x) - 1) / 3)), random_state=0, init="pca").fit_transform(x)
+                for k, colour in ((0, "tab:blue"), (1, "tab:orange")):
+                    sel = stage == k
+                    ax.scatter(emb[sel, 0], emb[sel, 1], s=3, c=colour, label=f"stage {k}")
+                ax.set_title(agent, fontsize=9)
+                ax.set_xticks([])
+                ax.set_yticks([])
+            axes[0][0].legend(fontsize=7, markerscale=3)
+            fig.suptitle(f"t-SNE of first-layer activations of the S2R2L agents on the test demand ({config}, {seed_dir.name}), coloured by chosen stage")
+            _caption(fig, scale.describe())
+            fig.tight_layout(rect=(0, 0.03, 1, 0.96))
+            out = root / "tsne" / f"fig20_tsne_{config}_{seed_dir.name}.png"
+            fig.savefig(out, dpi=100)
+            plt.close(fig)
+            written.append(out)
+    return written
+
+
+REPORTS = {
+    "testing": report_testing,
+    "training": report_training,
+    "weights": report_weights,
+    "sensitivity": report_sensitivity,
+    "tsne": report_tsne,
+}
+
+
+def write_reports(experiments: list[str], root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    """Write the tables and figures of ``experiments`` from the runs finished under ``root``."""
+    names = list(REPORTS) if "all" in experiments else experiments
+    written: list[Path] = []
+    for name in names:
+        written += REPORTS[name](Path(root), scale, plan)
+    return written

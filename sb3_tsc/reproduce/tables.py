@@ -1,0 +1,131 @@
+"""Numbers of the reproduced experiments: loading run outputs, mean and spread over seeds, and
+percentage improvements over Max Pressure (thesis Tables 4 to 6)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+METRICS = [
+    ("mean_avg_delay_s", "avg delay (s)"),
+    ("mean_queue_veh", "queue (veh)"),
+    ("mean_fuel_ml_s", "fuel (ml/s)"),
+    ("throughput_veh_h", "throughput (veh/h)"),
+    ("trip_delay_s", "trip delay (s)"),
+    ("dropped", "dropped"),
+]
+
+
+def improvement_pct(baseline: float, value: float) -> float:
+    """Reduction of ``value`` relative to ``baseline`` in percent (positive = better than baseline),
+    as the thesis's "% Improvement" columns: (baseline - value) / baseline * 100."""
+    if baseline == 0 or math.isnan(baseline) or math.isnan(value):
+        return float("nan")
+    return (baseline - value) / baseline * 100.0
+
+
+def mean_spread(values: Iterable[float]) -> tuple[float, float, int]:
+    """Mean, sample standard deviation (0 for a single value) and count, NaNs ignored."""
+    vals = np.array([v for v in values if v is not None and not math.isnan(v)], dtype=float)
+    if vals.size == 0:
+        return float("nan"), float("nan"), 0
+    return float(vals.mean()), float(vals.std(ddof=1)) if vals.size > 1 else 0.0, int(vals.size)
+
+
+def load_summaries(folders: Iterable[Path]) -> list[dict[str, Any]]:
+    """The ``summary.json`` of every folder that has one."""
+    out = []
+    for folder in folders:
+        path = Path(folder) / "summary.json"
+        if path.is_file():
+            out.append(json.loads(path.read_text()))
+    return out
+
+
+def intersection_table(groups: dict[str, list[dict[str, Any]]], quantity: str, baseline: str = "max-pressure") -> list[dict[str, Any]]:
+    """Per-intersection mean (over seeds) of ``delay_s`` or ``queue_veh`` for each group, plus a
+    Network row, and the % improvement of every group over ``baseline`` (Tables 4 and 5).
+
+    Parameters
+    ----------
+    groups:
+        Column name -> run summaries (one per seed).
+    quantity:
+        ``delay_s`` (Table 4) or ``queue_veh`` (Table 5).
+    """
+    network_key = {"delay_s": "mean_avg_delay_s", "queue_veh": "mean_queue_veh"}[quantity]
+    agents: list[str] = []
+    for runs in groups.values():
+        for run in runs:
+            for a in run["intersections"]:
+                if a not in agents:
+                    agents.append(a)
+    rows = []
+    for agent in [*agents, "Network"]:
+        row: dict[str, Any] = {"intersection": agent}
+        for name, runs in groups.items():
+            if agent == "Network":
+                vals = [r[network_key] for r in runs]
+            else:
+                vals = [r["intersections"][agent][quantity] for r in runs if agent in r["intersections"]]
+            row[name], row[f"{name}_sd"], _n = mean_spread(vals)
+        for name in groups:
+            if name != baseline and baseline in groups:
+                row[f"{name}_vs_{baseline}_pct"] = improvement_pct(row[baseline], row[name])
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns: list[str] = []
+    for row in rows:
+        for k in row:
+            if k not in columns:
+                columns.append(k)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _cell(row.get(k)) for k in columns})
+    return path
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, float):
+        return "" if math.isnan(value) else round(value, 4)
+    return value
+
+
+def markdown_table(rows: list[dict[str, Any]], columns: list[tuple[str, str]], digits: int = 1) -> str:
+    """A Markdown table of ``rows`` with (key, header) ``columns``."""
+    lines = ["| " + " | ".join(h for _k, h in columns) + " |", "|" + "---|" * len(columns)]
+    for row in rows:
+        cells = []
+        for key, _h in columns:
+            v = row.get(key)
+            if isinstance(v, float):
+                cells.append("n/a" if math.isnan(v) else f"{v:.{digits}f}")
+            else:
+                cells.append("n/a" if v is None else str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def read_metrics_csv(path: Path) -> dict[str, np.ndarray]:
+    """Columns of a run's ``metrics.csv`` as float arrays (empty cells as NaN)."""
+    with Path(path).open() as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
+    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+
+
+def read_episodes_csv(path: Path) -> dict[str, np.ndarray]:
+    return read_metrics_csv(path)

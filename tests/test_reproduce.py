@@ -1,0 +1,136 @@
+"""Reproduction: run sets generated from the plan, % improvement by hand, a quick end-to-end run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sb3_tsc.reproduce import experiment_runs, load_plan, plan_runs, scale_from_plan
+from sb3_tsc.reproduce.tables import improvement_pct, intersection_table, mean_spread
+
+ROOT = Path(__file__).resolve().parents[1]
+PLAN = ROOT / "experiments" / "configs" / "reproduce.toml"
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return load_plan(PLAN)
+
+
+def test_weights_runs(plan):
+    scale = scale_from_plan(plan, "reduced")
+    runs = experiment_runs("weights", scale, plan)
+    trains = [r for r in runs if r.kind == "train"]
+    evals = [r for r in runs if r.kind == "evaluate"]
+    assert sorted(r.params["self_weight"] for r in trains) == [0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0]
+    assert {r.params["scheme"] for r in trains} == {"s2r2l"}
+    assert {r.params["seed"] for r in runs} == {0}  # the first seed only
+    assert len(evals) == 9 and all(e.needs == (e.params["checkpoint"],) for e in evals)
+    assert {e.params["checkpoint"] for e in evals} == {t.key for t in trains}
+    assert all(t.params["episodes"] == 8 and t.params["episode_s"] == 3000.0 for t in trains)
+    assert all(e.params["seconds"] == 20000.0 for e in evals)
+
+
+def test_sensitivity_and_testing_runs(plan):
+    scale = scale_from_plan(plan, "reduced")
+    sens = experiment_runs("sensitivity", scale, plan)
+    greens = sorted(r.params["max_green_s"] for r in sens if r.kind == "evaluate")
+    assert greens == [30.0, 40.0, 50.0, 60.0]
+    mp = sorted(r.params["max_green_s"] for r in sens if r.kind == "controller")
+    assert mp == [30.0, 40.0, 50.0, 60.0] and {r.params["controller"] for r in sens if r.kind == "controller"} == {"max-pressure"}
+    testing = experiment_runs("testing", scale, plan)
+    evals = [r for r in testing if r.kind == "evaluate"]
+    assert len(evals) == 2 * 3 * 3  # configs x schemes x seeds
+    controllers = sorted((r.params["controller"], r.params["seed"]) for r in testing if r.kind == "controller")
+    assert controllers == [(c, s) for c in ("fixed-time", "max-pressure") for s in (0, 1, 2)]
+    training = experiment_runs("training", scale, plan)
+    assert len(training) == 18 and {r.kind for r in training} == {"train"}
+
+
+def test_all_is_ordered_and_deduplicated(plan):
+    scale = scale_from_plan(plan, "reduced")
+    runs = plan_runs(["all"], scale, plan)
+    keys = [r.key for r in runs]
+    assert len(keys) == len(set(keys)) == 69
+    position = {k: i for i, k in enumerate(keys)}
+    for run in runs:
+        for need in run.needs:
+            assert position[need] < position[run.key]
+    first_learned = min(i for i, r in enumerate(runs) if r.kind != "controller")
+    assert all(r.kind == "controller" for r in runs[:first_learned])
+    with pytest.raises(Exception, match="unknown scale"):
+        scale_from_plan(plan, "huge")
+
+
+def _summary(delays, queues, network_delay, network_queue):
+    return {
+        "mean_avg_delay_s": network_delay,
+        "mean_queue_veh": network_queue,
+        "intersections": {a: {"delay_s": d, "queue_veh": q} for a, d, q in zip(("X11", "X12"), delays, queues)},
+    }
+
+
+def test_improvement_over_max_pressure_by_hand():
+    assert improvement_pct(200.0, 150.0) == 25.0
+    assert improvement_pct(100.0, 120.0) == -20.0
+    groups = {
+        "max-pressure": [_summary([100, 50], [10, 20], 80, 30), _summary([120, 70], [14, 20], 100, 34)],
+        "s2r2l": [_summary([80, 60], [9, 25], 70, 34), _summary([70, 80], [11, 25], 60, 36)],
+    }
+    rows = {r["intersection"]: r for r in intersection_table(groups, "delay_s")}
+    # X11: MP mean 110, S2R2L mean 75 -> (110 - 75) / 110 = 31.818 %
+    assert rows["X11"]["max-pressure"] == 110 and rows["X11"]["s2r2l"] == 75
+    assert rows["X11"]["s2r2l_vs_max-pressure_pct"] == pytest.approx(35 / 110 * 100)
+    # X12: MP 60, S2R2L 70 -> -16.667 %
+    assert rows["X12"]["s2r2l_vs_max-pressure_pct"] == pytest.approx(-10 / 60 * 100)
+    # Network: MP 90, S2R2L 65 -> 27.78 %; sample sd of MP network delay = 14.142
+    assert rows["Network"]["s2r2l_vs_max-pressure_pct"] == pytest.approx(25 / 90 * 100)
+    assert rows["Network"]["max-pressure_sd"] == pytest.approx(14.1421356)
+    queue = {r["intersection"]: r for r in intersection_table(groups, "queue_veh")}
+    assert queue["Network"]["s2r2l_vs_max-pressure_pct"] == pytest.approx((32 - 35) / 32 * 100)
+    assert mean_spread([1.0, float("nan"), 3.0]) == (2.0, pytest.approx(1.4142136), 2)
+
+
+def test_quick_testing_end_to_end(tmp_path):
+    plan = tmp_path / "plan.toml"
+    text = PLAN.read_text().replace('[testing]           # 5.6.3', '[testing]  # one config for the test\n# 5.6.3')
+    text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers', 'schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis"]\ncontrollers')
+    plan.write_text(text)
+    out = tmp_path / "results"
+    cmd = [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "testing", "--scale", "quick", "--out", str(out), "--plan", str(plan)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for name in (
+        "summary.csv",
+        "summary.md",
+        "table4_delay_thesis.csv",
+        "table4_delay_thesis.md",
+        "table5_queue_thesis.csv",
+        "table5_queue_thesis.md",
+        "fig18_test_timeseries_thesis.png",
+        "fig19_normalised_thesis.png",
+    ):
+        assert (out / "testing" / name).is_file(), name
+    table = (out / "testing" / "table4_delay_thesis.md").read_text()
+    assert "scale 'quick'" in table and "| X44 |" in table and "| Network |" in table
+    for run in ("training/thesis/s2r2l/seed0", "testing/thesis/s2r2l/seed0", "testing/controllers/max-pressure/seed0"):
+        assert (out / run / "run.json").is_file()
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert again.returncode == 0 and "8 run(s) already finished, 0 to go" in again.stdout
+
+
+def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
+    plan = tmp_path / "plan.toml"
+    text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
+    text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["no-such-config"]', 'schemes = ["s2r2l"]\nconfigs = ["no-such-config"]')
+    plan.write_text(text)
+    out = tmp_path / "results"
+    cmd = [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "testing", "--scale", "quick", "--out", str(out), "--plan", str(plan)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 1
+    assert "FAILED training/no-such-config/s2r2l/seed0" in proc.stdout
+    assert "skipped testing/no-such-config/s2r2l/seed0" in proc.stdout
+    assert (out / "testing" / "controllers" / "max-pressure" / "seed0" / "summary.json").is_file()
