@@ -31,7 +31,7 @@ def test_weights_runs(plan):
     assert len(evals) == 9 and all(e.needs == (e.params["checkpoint"],) for e in evals)
     assert {e.params["checkpoint"] for e in evals} == {t.key for t in trains}
     assert all(t.params["episodes"] == 8 and t.params["episode_s"] == 3000.0 for t in trains)
-    assert all(e.params["seconds"] == 20000.0 for e in evals)
+    assert all(e.params["seconds"] == 10000.0 for e in evals)
 
 
 def test_sensitivity_and_testing_runs(plan):
