@@ -15,3 +15,10 @@ class ScenarioError(ConfigError):
 
 class EpisodeError(RuntimeError):
     """The environment was used out of order (e.g. stepped after the episode ended)."""
+
+
+def reject_unknown_keys(known, data, where: str) -> None:
+    """Raise ``ConfigError`` naming every key of ``data`` that is not in ``known``."""
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown {where} setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")

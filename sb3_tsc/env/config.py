@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from sb3_tsc.env.signals import SignalTiming
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, reject_unknown_keys
 
 
 @dataclass(frozen=True)
@@ -91,16 +91,10 @@ class EnvConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "EnvConfig":
         data = dict(data)
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown env setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+        reject_unknown_keys(cls.__dataclass_fields__, data, "env")
         timing = data.pop("timing", {})
         if isinstance(timing, dict):
-            tknown = set(SignalTiming.__dataclass_fields__)
-            bad = sorted(set(timing) - tknown)
-            if bad:
-                raise ConfigError(f"unknown timing setting(s) {', '.join(bad)}; valid: {', '.join(sorted(tknown))}")
+            reject_unknown_keys(SignalTiming.__dataclass_fields__, timing, "timing")
             timing = SignalTiming(**timing)
         if "sumo_args" in data:
             data["sumo_args"] = tuple(data["sumo_args"])

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, reject_unknown_keys
 
 EPSILON_UNITS = ("control_steps", "learning_steps", "episodes")
 
@@ -124,7 +124,4 @@ class LearnerConfig:
 
 
 def _reject_unknown(cls: type, data: dict[str, Any], where: str) -> None:
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ConfigError(f"unknown {where} setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+    reject_unknown_keys({f.name for f in fields(cls)}, data, where)

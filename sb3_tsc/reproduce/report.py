@@ -41,8 +41,15 @@ def _plt():
     return plt
 
 
-def _caption(fig, text: str) -> None:
-    fig.text(0.5, 0.005, text, ha="center", va="bottom", fontsize=7, wrap=True)
+def _save(fig, title: str, caption: str, path: Path, dpi: int = 110) -> Path:
+    """Title, a caption naming the scale, tight layout, PNG."""
+    plt = _plt()
+    fig.suptitle(title)
+    fig.text(0.5, 0.005, caption, ha="center", va="bottom", fontsize=7, wrap=True)
+    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def _seed_dirs(folder: Path) -> list[Path]:
@@ -131,6 +138,12 @@ def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
     return written
 
 
+def _moving_mean(y: np.ndarray, k: int) -> np.ndarray:
+    """Centred moving mean over ``k`` points; the window shrinks at the ends (no zero padding)."""
+    window = np.ones(k)
+    return np.convolve(np.nan_to_num(y), window, mode="same") / np.convolve(np.isfinite(y).astype(float), window, mode="same")
+
+
 def _mean_series(folders: list[Path], column: str) -> tuple[np.ndarray, np.ndarray] | None:
     series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "metrics.csv").is_file()]
     if not series:
@@ -153,18 +166,19 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
                 t, y = got
                 # 5-minute moving mean to make the periods readable
                 k = max(1, int(300 / max(1.0, t[1] - t[0]))) if len(t) > 1 else 1
-                ax.plot(t, np.convolve(y, np.ones(k) / k, mode="same"), label=name, lw=1)
+                ax.plot(t, _moving_mean(y, k), label=name, lw=1)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(ncol=5, fontsize=8)
     axes[-1].set_xlabel("simulated time (s)")
-    fig.suptitle(f"Test demand: three metrics over the episode (config '{config}', mean over seeds)")
-    _caption(fig, scale.describe() + "; 300 s moving mean")
-    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
-    path = root / "testing" / f"fig18_test_timeseries_{config}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(
+        _save(
+            fig,
+            f"Test demand: three metrics over the episode (config '{config}', mean over seeds)",
+            scale.describe() + "; 300 s moving mean",
+            root / "testing" / f"fig18_test_timeseries_{config}.png",
+        )
+    )
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, name in zip(axes, ("s2r2l", "max-pressure")):
@@ -182,13 +196,14 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("normalised to [0, 1]")
     axes[0].legend(fontsize=8)
-    fig.suptitle(f"Normalised metrics of S2R2L and Max Pressure on the test demand (config '{config}')")
-    _caption(fig, scale.describe())
-    fig.tight_layout(rect=(0, 0.04, 1, 0.95))
-    path = root / "testing" / f"fig19_normalised_{config}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(
+        _save(
+            fig,
+            f"Normalised metrics of S2R2L and Max Pressure on the test demand (config '{config}')",
+            scale.describe(),
+            root / "testing" / f"fig19_normalised_{config}.png",
+        )
+    )
     return written
 
 
@@ -227,12 +242,12 @@ def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)
-        fig.suptitle(f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band")
-        _caption(fig, scale.describe())
-        fig.tight_layout(rect=(0, 0.05, 1, 0.94))
-        path = root / "training" / f"fig17_training_{config}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = _save(
+            fig,
+            f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band",
+            scale.describe(),
+            root / "training" / f"fig17_training_{config}.png",
+        )
         written += [path, write_csv(root / "training" / f"curves_{config}.csv", rows)]
     return written
 
@@ -270,12 +285,12 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
             ax.set_xlabel("self weight n")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        fig.suptitle(f"S2R2L with different self weights on the test demand (config '{config}'): metrics over the episode")
-        _caption(fig, scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers")
-        fig.tight_layout(rect=(0, 0.05, 1, 0.94))
-        path = root / "weights" / f"fig16_weights_{config}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = _save(
+            fig,
+            f"S2R2L with different self weights on the test demand (config '{config}'): metrics over the episode",
+            scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers",
+            root / "weights" / f"fig16_weights_{config}.png",
+        )
         columns = [("self_weight", "n"), ("seeds", "seeds")]
         columns += [(f"{c}_median", f"{l} median") for c, l in SERIES]
         columns += [("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped")]
@@ -350,13 +365,15 @@ def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
                 ax.set_xticks([])
                 ax.set_yticks([])
             axes[0][0].legend(fontsize=7, markerscale=3)
-            fig.suptitle(f"t-SNE of first-layer activations of the S2R2L agents on the test demand ({config}, {seed_dir.name}), coloured by chosen stage")
-            _caption(fig, scale.describe())
-            fig.tight_layout(rect=(0, 0.03, 1, 0.96))
-            out = root / "tsne" / f"fig20_tsne_{config}_{seed_dir.name}.png"
-            fig.savefig(out, dpi=100)
-            plt.close(fig)
-            written.append(out)
+            written.append(
+                _save(
+                    fig,
+                    f"t-SNE of first-layer activations of the S2R2L agents on the test demand ({config}, {seed_dir.name}), coloured by chosen stage",
+                    scale.describe(),
+                    root / "tsne" / f"fig20_tsne_{config}_{seed_dir.name}.png",
+                    dpi=100,
+                )
+            )
     return written
 
 

@@ -6,9 +6,10 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env import EnvConfig
+from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
-from sb3_tsc.runner.evaluate import evaluate_controller, prepare_out_dir
+from sb3_tsc.runner.evaluate import evaluate_controller
 
 
 def compare_controllers(
@@ -33,9 +34,6 @@ def compare_controllers(
     """
     out = Path(out_dir)
     if (out / "comparison.md").exists() and not overwrite:
-        prepare_out_dir(out, overwrite=False)  # same message as for a single run
-        from sb3_tsc.errors import ConfigError
-
         raise ConfigError(f"'{out}' already holds a comparison; choose another --out or pass --overwrite")
     out.mkdir(parents=True, exist_ok=True)
     summaries = []

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env import EnvConfig
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.learners import LearnerConfig
 
 LEARNER_MODES = ("independent", "shared")
@@ -97,10 +97,7 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "TrainConfig":
         data = dict(data)
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(f"unknown setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+        reject_unknown_keys({f.name for f in fields(cls)}, data, "training")
         env = data.pop("env", {})
         learner = data.pop("learner", {})
         return cls(
