@@ -62,6 +62,8 @@ def _reference(name: str) -> dict[str, dict[str, str]]:
         return {}
     with path.open() as f:
         rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
     key = "intersection" if "intersection" in rows[0] else None
     if key:
         return {r[key]: r for r in rows}
@@ -140,12 +142,13 @@ def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
 
 def _moving_mean(y: np.ndarray, k: int) -> np.ndarray:
     """Centred moving mean over ``k`` points; the window shrinks at the ends (no zero padding)."""
-    window = np.ones(k)
+    window = np.ones(max(1, min(k, len(y))))
     return np.convolve(np.nan_to_num(y), window, mode="same") / np.convolve(np.isfinite(y).astype(float), window, mode="same")
 
 
 def _mean_series(folders: list[Path], column: str) -> tuple[np.ndarray, np.ndarray] | None:
-    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "metrics.csv").is_file()]
+    # only finished runs (with a summary), as in the tables
+    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "summary.json").is_file()]
     if not series:
         return None
     n = min(len(s["time_s"]) for s in series)
@@ -262,7 +265,7 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
     for config in sec.get("configs", []):
         data, rows = {}, []
         for n in sec.get("self_weights", []):
-            dirs = [d / "test" for d in _seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "metrics.csv").is_file()]
+            dirs = [d / "test" for d in _seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "summary.json").is_file()]
             if not dirs:
                 continue
             series = [read_metrics_csv(d / "metrics.csv") for d in dirs]
