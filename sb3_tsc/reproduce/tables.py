@@ -18,6 +18,7 @@ METRICS = [
     ("throughput_veh_h", "throughput (veh/h)"),
     ("trip_delay_s", "trip delay (s)"),
     ("dropped", "dropped"),
+    ("backlog_end", "backlog at end"),
 ]
 
 
