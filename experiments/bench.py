@@ -12,6 +12,10 @@ In one invocation, on the built-in grid:
    learning step every 16 control steps), again timing SUMO's step (target: at least 70 % of
    the wall time inside it).
 
+With ``--scaling 2 4 8 12`` it also runs square grids of those sizes under Max Pressure at the
+same demand per entrance as the 4 x 4 test schedule (each in its own process, peak memory
+included) and prints the cost per simulated second and per agent.
+
 Ratios from one run are what to quote: this machine is noisy.
 """
 
@@ -113,12 +117,53 @@ def s2r2l_training(seconds: float, seed: int) -> tuple[float, float, int]:
     return wall, sum(t.step_s for t in timers), config.control_steps_per_episode
 
 
+def pairs_per_origin(n: int) -> float:
+    """Permitted OD pairs per origin on an n x n grid: (3 n^2 + n) pairs over 2 n origins."""
+    return (3 * n * n + n) / (2 * n)
+
+
+def grid_under_max_pressure(n: int, seconds: float, seed: int, queue) -> None:
+    """Child process: an n x n grid at the 4 x 4 test demand per entrance, under Max Pressure."""
+    import resource
+
+    from sb3_tsc.scenario import DemandSchedule, GridSpec, TEST_SCHEDULE
+
+    scale = pairs_per_origin(4) / pairs_per_origin(n)
+    demand = DemandSchedule(f"test-per-entrance-{n}x{n}", tuple(p * scale for p in TEST_SCHEDULE.probabilities))
+    env = TrafficSignalEnv(GridScenario(spec=GridSpec(rows=n, cols=n), demand=demand), EnvConfig(episode_s=seconds, seed=seed), tripinfo=False)
+    wall, step_s, steps = env_under_max_pressure(env)
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    queue.put((n, len(env.possible_agents), wall, step_s, steps, rss_mb))
+
+
+def scaling(sizes: list[int], seconds: float, seed: int) -> None:
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    controlled = seconds - EnvConfig().warmup_s
+    print(f"scaling under Max Pressure, {seconds:g} s episodes ({controlled:g} s timed), 4 x 4 test demand per entrance:")
+    print("   grid  agents  sim s/wall s  ms per sim s  us per sim s per agent  in SUMO step  peak RSS")
+    for n in sizes:
+        queue = ctx.Queue()
+        child = ctx.Process(target=grid_under_max_pressure, args=(n, seconds, seed, queue))
+        child.start()
+        n_, agents, wall, step_s, _steps, rss = queue.get()
+        child.join()
+        per_s = 1000 * wall / controlled
+        print(
+            f"{n:>4}x{n:<3}{agents:>6}  {controlled / wall:>12.0f}  {per_s:>12.2f}  {1000 * per_s / agents:>22.0f}"
+            f"  {100 * step_s / wall:>11.1f} %  {rss:>6.0f} MB"
+        )
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=3600.0, help="episode length (default 3600)")
     p.add_argument("--demand", default="test")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--train-seconds", type=float, default=3600.0, help="S2R2L training episode length (default 3600; 0 skips)")
+    p.add_argument("--scaling", type=int, nargs="*", default=[], metavar="N", help="also run N x N grids (e.g. 2 4 8 12)")
+    p.add_argument("--scaling-seconds", type=float, default=1500.0, help="episode length of the scaling runs (default 1500)")
     args = p.parse_args()
 
     config = EnvConfig(episode_s=args.seconds, seed=args.seed)
@@ -151,6 +196,8 @@ def main() -> int:
         )
         print(f"  of which inside SUMO's step:     {step_t:7.2f} s  = {100 * step_t / wall_t:5.1f} % of the wall time (target >= 70 %)")
         print(f"  learners, wrappers, logging:     {wall_t - step_t:7.2f} s  = {100 * (wall_t - step_t) / wall_t:5.1f} %")
+    if args.scaling:
+        scaling(args.scaling, args.scaling_seconds, args.seed)
     return 0
 
 
