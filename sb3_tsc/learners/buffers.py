@@ -76,6 +76,12 @@ class SumTree:
             node //= 2
             tree[node] = tree[2 * node] + tree[2 * node + 1]
 
+    def min_positive(self, n: int) -> float:
+        """Smallest positive priority among the first ``n`` leaves (a view, no copy in the usual case)."""
+        leaves = self.tree[self.leaves : self.leaves + n]
+        smallest = leaves.min()
+        return float(smallest if smallest > 0 else leaves[leaves > 0].min())
+
     def find(self, masses: np.ndarray) -> np.ndarray:
         """Leaf index holding each cumulative mass in ``[0, total)``."""
         masses = np.asarray(masses, dtype=np.float64).copy()
@@ -174,8 +180,7 @@ class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
         n = self.size()
         probs = self.probabilities(indices)
         weights = (n * probs) ** (-beta)
-        filled = self.tree[np.arange(n)]
-        min_prob = filled[filled > 0].min() / self.tree.total
+        min_prob = self.tree.min_positive(n) / self.tree.total
         return weights / ((n * min_prob) ** (-beta))
 
     def sample_prioritized(self, batch_size: int, beta: float, rng: np.random.Generator | None = None) -> PrioritizedSamples:
@@ -238,9 +243,7 @@ class SharedPrioritizedBuffer:
         edges = np.concatenate([[0.0], np.cumsum(totals)])
         owner = np.clip(np.searchsorted(edges, masses, side="right") - 1, 0, self.n_envs - 1)
         n_all = self.size()
-        min_prob = min(
-            (b.tree[np.arange(b.size())][b.tree[np.arange(b.size())] > 0].min() / grand) for b in self.buffers if b.size() > 0
-        )
+        min_prob = min(b.tree.min_positive(b.size()) for b in self.buffers if b.size() > 0) / grand
         parts, indices = [], np.zeros((batch_size, 2), dtype=np.int64)
         weights = np.zeros(batch_size, dtype=np.float64)
         for k in np.unique(owner):
