@@ -270,8 +270,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     scale = scale_from_plan(plan, args.scale)
     runs = plan_runs(args.experiments, scale, plan)
     out = Path(args.out)
-    print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} worker(s), into {out}", flush=True)
-    status = execute(runs, out, CONFIGS, workers=args.workers)
+    if args.address is not None and args.executor != "ray":
+        raise ConfigError("--address is for --executor ray; drop it or add --executor ray")
+    where = "Ray" if args.executor == "ray" else "local"
+    print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} {where} worker(s), into {out}", flush=True)
+    status = execute(runs, out, CONFIGS, workers=args.workers, executor=args.executor, address=args.address)
     failed = [k for k, v in status.items() if not v.startswith(("finished", "skipped (finished)"))]
     written = write_reports(args.experiments, out, scale, plan)
     for path in written:
@@ -316,7 +319,9 @@ def make_parser() -> argparse.ArgumentParser:
     rp.add_argument("experiments", nargs="+", choices=["weights", "training", "testing", "sensitivity", "tsne", "all"])
     rp.add_argument("--scale", default="reduced", help="quick, reduced (default) or paper")
     rp.add_argument("--out", default="results", help="results root (default results/)")
-    rp.add_argument("--workers", type=_positive(int), help="parallel runs (default: one per core)")
+    rp.add_argument("--workers", type=_positive(int), help="parallel runs (default: one per core, or the Ray cluster's CPUs)")
+    rp.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes (default) or a Ray cluster")
+    rp.add_argument("--address", help="Ray cluster address for --executor ray (default: start a local Ray instance)")
     rp.add_argument("--plan", default=str(CONFIGS / "reproduce.toml"), help="experiment plan (default experiments/configs/reproduce.toml)")
     rp.set_defaults(func=cmd_reproduce)
 

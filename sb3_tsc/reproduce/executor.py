@@ -1,23 +1,22 @@
-"""Run a set of runs in parallel processes, each writing only its own folder.
+"""Run a set of runs in parallel, each writing only its own folder.
 
-Every run executes in a fresh process (libsumo allows one simulation per process), as many at a
-time as there are workers. A finished run leaves ``run.json`` with ``"status": "finished"`` and is
+Every run executes in a fresh process (libsumo allows one simulation per process), on this
+machine or on a Ray cluster (see :mod:`sb3_tsc.reproduce.backends`), as many at a time as there
+are workers. A finished run leaves ``run.json`` with ``"status": "finished"`` and is
 skipped next time; an interrupted training resumes from its last checkpoint; a failed run is
 reported, the runs that need it are skipped, and all others go on.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import json
-import multiprocessing as mp
-import os
 import time
 import traceback
 from pathlib import Path
 from typing import Any
 
 from sb3_tsc.metrics import write_json
+from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.runsets import RunSpec
 
 FINISHED = "finished"
@@ -88,10 +87,35 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     return wall
 
 
-def execute(runs: list[RunSpec], root: str | Path, configs_dir: str | Path, workers: int | None = None, echo: bool = True) -> dict[str, str]:
-    """Execute ``runs`` (skipping finished ones) with up to ``workers`` processes; return key -> status."""
-    root = Path(root)
-    workers = workers or os.cpu_count() or 1
+def execute(
+    runs: list[RunSpec],
+    root: str | Path,
+    configs_dir: str | Path,
+    workers: int | None = None,
+    echo: bool = True,
+    executor: str = "local",
+    address: str | None = None,
+) -> dict[str, str]:
+    """Execute ``runs`` (skipping finished ones); return key -> status.
+
+    Parameters
+    ----------
+    runs:
+        The run set, in submission order; a run starts once the runs it ``needs`` have finished.
+    root:
+        Results root; each run writes only ``root/<key>/``.
+    configs_dir:
+        Folder of the training configurations the runs name.
+    workers:
+        Runs at a time (default: one per core locally, the cluster's CPUs on Ray).
+    echo:
+        Print one line per finished, failed or skipped run.
+    executor:
+        ``local`` (processes on this machine) or ``ray``.
+    address:
+        Ray cluster address (``executor='ray'`` only; default: start a local Ray instance).
+    """
+    root = Path(absolute_root(root))
     status: dict[str, str] = {}
     pending: dict[str, RunSpec] = {}
     for run in runs:
@@ -102,14 +126,16 @@ def execute(runs: list[RunSpec], root: str | Path, configs_dir: str | Path, work
     total = len(pending)
     if echo and status:
         print(f"{len(status)} run(s) already finished, {total} to go", flush=True)
+    if not pending:
+        return status
     done_count = 0
-    ctx = mp.get_context("spawn")
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, max_tasks_per_child=1) as pool:
-        running: dict[cf.Future, RunSpec] = {}
+    backend = make_backend(executor, workers, address)
+    running: dict[Any, RunSpec] = {}
 
-        def ready(run: RunSpec) -> bool:
-            return all(status.get(k) in ("finished", "skipped (finished)") for k in run.needs)
+    def ready(run: RunSpec) -> bool:
+        return all(status.get(k) in ("finished", "skipped (finished)") for k in run.needs)
 
+    try:
         while pending or running:
             # runs whose needs failed are skipped
             for key, run in list(pending.items()):
@@ -120,19 +146,18 @@ def execute(runs: list[RunSpec], root: str | Path, configs_dir: str | Path, work
                     if echo:
                         print(f"[{done_count}/{total}] skipped {key}: it needs a failed run", flush=True)
             for key, run in list(pending.items()):
-                if len(running) >= workers:
+                if len(running) >= backend.workers:
                     break
                 if ready(run):
-                    running[pool.submit(execute_run, run, str(root), str(configs_dir))] = run
+                    running[backend.submit(execute_run, run, str(root), str(configs_dir))] = run
                     del pending[key]
             if not running:
                 break
-            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
-            for future in finished:
-                run = running.pop(future)
+            for handle in backend.wait(list(running)):
+                run = running.pop(handle)
                 done_count += 1
                 try:
-                    wall = future.result()
+                    wall = backend.result(handle)
                     status[run.key] = "finished"
                     if echo:
                         print(f"[{done_count}/{total}] finished {run.key} ({wall:.0f} s)", flush=True)
@@ -143,4 +168,6 @@ def execute(runs: list[RunSpec], root: str | Path, configs_dir: str | Path, work
                     write_json(marker / "run.json", {"status": "failed", "kind": run.kind, "params": run.params, "error": "".join(traceback.format_exception_only(exc)).strip()})
                     if echo:
                         print(f"[{done_count}/{total}] FAILED {run.key}: {exc}", flush=True)
+    finally:
+        backend.close()
     return status

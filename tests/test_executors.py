@@ -1,0 +1,64 @@
+"""Run-set executors: local processes and Ray give the same results; finished runs are skipped."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.reproduce import RunSpec, execute
+from sb3_tsc.reproduce.backends import make_backend
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "experiments" / "configs"
+
+
+def tiny_sweep() -> list[RunSpec]:
+    """Two short controller runs; the second also needs the first, to exercise ordering."""
+    mp = RunSpec("sweep/max-pressure", "controller", {"controller": "max-pressure", "seconds": 400.0, "seed": 3})
+    ft = RunSpec("sweep/fixed-time", "controller", {"controller": "fixed-time", "seconds": 400.0, "seed": 3}, needs=(mp.key,))
+    return [mp, ft]
+
+
+def summaries(root: Path) -> dict[str, dict]:
+    out = {}
+    for run in tiny_sweep():
+        data = json.loads((root / run.key / "summary.json").read_text())
+        out[run.key] = {k: v for k, v in data.items() if isinstance(v, (int, float)) and "wall" not in k}
+    return out
+
+
+@pytest.fixture(scope="module")
+def local_results(tmp_path_factory):
+    root = tmp_path_factory.mktemp("local")
+    status = execute(tiny_sweep(), root, CONFIGS, workers=2, echo=False)
+    assert status == {"sweep/max-pressure": "finished", "sweep/fixed-time": "finished"}
+    return root
+
+
+def test_ray_runs_the_sweep_like_local_processes(local_results, tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
+    try:
+        bad = RunSpec("sweep/broken", "controller", {"controller": "no-such-controller", "seconds": 400.0, "seed": 3})
+        status = execute([*tiny_sweep(), bad], tmp_path, CONFIGS, echo=False, executor="ray")
+        assert status["sweep/max-pressure"] == "finished"
+        assert status["sweep/fixed-time"] == "finished"
+        # a failed run is reported with its own error, not Ray's wrapper, and the others finish
+        assert status["sweep/broken"].startswith("failed: unknown controller 'no-such-controller'")
+        assert json.loads((tmp_path / "sweep/broken/run.json").read_text())["status"] == "failed"
+        # same seeds, same SUMO: every metric equals the local run's
+        assert summaries(tmp_path) == summaries(local_results)
+        again = execute(tiny_sweep(), tmp_path, CONFIGS, echo=False, executor="ray")
+        assert set(again.values()) == {"skipped (finished)"}
+    finally:
+        ray.shutdown()
+
+
+def test_unknown_executor_and_stray_address_are_config_errors():
+    with pytest.raises(ConfigError, match="unknown executor 'slurm'"):
+        make_backend("slurm")
+    with pytest.raises(ConfigError, match="--address is for --executor ray"):
+        make_backend("local", address="auto")
