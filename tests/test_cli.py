@@ -87,6 +87,8 @@ BAD_INPUTS = [
     (["evaluate", "--max-depart-delay-s", "soon"], "not a number"),
     (["evaluate", "--backend", "carrier-pigeon"], "unknown backend"),
     (["frobnicate"], "invalid choice"),
+    (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
+    (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),
 ]
 
 
