@@ -196,6 +196,7 @@ def _train_config(args: argparse.Namespace):
         seed=args.seed,
         train_demand=args.demand,
         save_replay_buffers=True if args.save_replay_buffers else None,
+        sim_workers=args.sim_workers,
         env=env or None,
     )
 
@@ -303,6 +304,7 @@ def make_parser() -> argparse.ArgumentParser:
     tr.add_argument("--agent-id", action="store_true", help="shared learners: append a one-hot agent id")
     tr.add_argument("--episodes", type=_positive(int), help="training episodes (default 50)")
     tr.add_argument("--save-replay-buffers", action="store_true", help="checkpoint the replay buffers too (large)")
+    tr.add_argument("--sim-workers", type=_positive(int), help="simulation processes feeding the learners, K episodes at a time (default 1)")
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
     _add_episode_args(tr, default_seconds=None)
     tr.set_defaults(func=cmd_train)

@@ -231,15 +231,52 @@ class PrioritizedDQN(DQN):
         self.logger.record("train/loss", self.stats["loss"])
 
     # -- lockstep use -----------------------------------------------------------------------------
-    def observe(self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, truncated: bool, terminated: bool = False) -> None:
+    def use_streams(self, streams: int) -> None:
+        """Keep ``streams`` separate n-step streams in the replay buffer, one per simulation worker.
+
+        The buffer's capacity is split evenly between the streams and sampled jointly by priority
+        (:class:`SharedPrioritizedBuffer`); n-step returns never cross from one stream to another.
+        """
+        if streams == 1 or (isinstance(self.replay_buffer, SharedPrioritizedBuffer) and self.replay_buffer.n_envs == streams):
+            return
+        if not self.learner_config.per.enabled:
+            raise ValueError("several experience streams need prioritized replay (per.enabled = true)")
+        if self.replay_buffer.size() > 0:
+            raise ValueError("the replay buffer already holds transitions of another stream layout")
+        lc, per = self.learner_config, self.learner_config.per
+        self.replay_buffer = SharedPrioritizedBuffer(
+            self.buffer_size,
+            self.observation_space,
+            self.action_space,
+            self.device,
+            n_envs=streams,
+            n_steps=lc.n_steps,
+            gamma=lc.gamma,
+            alpha=per.alpha,
+            priority_eps=per.priority_eps,
+        )
+
+    def observe(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        truncated: bool,
+        terminated: bool = False,
+        stream: int = 0,
+    ) -> None:
         """Store one transition and run SB3's per-step bookkeeping and training schedule.
 
         A truncated step (time limit) is stored as ``done`` with ``TimeLimit.truncated`` set, so
-        SB3 bootstraps it instead of treating it as terminal.
+        SB3 bootstraps it instead of treating it as terminal. ``stream`` is the simulation worker
+        the transition came from (see :meth:`use_streams`); every schedule counts transitions, so
+        K workers give the same learning per transition as one.
         """
         done = terminated or truncated
         infos = [{"TimeLimit.truncated": truncated and not terminated}]
-        self.replay_buffer.add(
+        buffer = self.replay_buffer.buffers[stream] if isinstance(self.replay_buffer, SharedPrioritizedBuffer) else self.replay_buffer
+        buffer.add(
             obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos
         )
         self.num_timesteps += 1

@@ -45,6 +45,11 @@ class TrainConfig:
     reward_scale:
         The learners see ``reward * reward_scale`` (thesis: 1, unscaled); logged reward sums and
         metrics are unscaled.
+    sim_workers:
+        Simulation worker processes K feeding the (independent) learners: K episodes run at once,
+        each learner keeps one replay stream per worker, and every schedule counts transitions,
+        so K only changes the wall time and the order in which experience arrives. 1 (default)
+        runs the simulation in the learners' process. ``episodes`` must be a multiple of K.
     env, learner:
         Environment and learner settings.
     """
@@ -62,6 +67,7 @@ class TrainConfig:
     save_replay_buffers: bool = False
     torch_threads: int = 1
     reward_scale: float = 1.0
+    sim_workers: int = 1
     env: EnvConfig = field(default_factory=EnvConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
@@ -76,6 +82,15 @@ class TrainConfig:
             raise ConfigError(f"episodes={self.episodes} must be at least 1")
         if not self.reward_scale > 0:
             raise ConfigError(f"reward_scale={self.reward_scale} must be positive")
+        if self.sim_workers < 1:
+            raise ConfigError(f"sim_workers={self.sim_workers} must be at least 1")
+        if self.sim_workers > 1:
+            if self.learners != "independent":
+                raise ConfigError("sim_workers > 1 works with independent learners only; set learners = 'independent' or sim_workers = 1")
+            if self.episodes % self.sim_workers:
+                raise ConfigError(f"episodes={self.episodes} is not a multiple of sim_workers={self.sim_workers}; K workers run K episodes at a time")
+            if not self.learner.per.enabled:
+                raise ConfigError("sim_workers > 1 needs prioritized replay (per.enabled = true) to keep one replay stream per worker")
         if not self.self_weight >= 0:
             raise ConfigError(f"self_weight={self.self_weight} is invalid; give a non-negative weight (thesis: 2)")
 

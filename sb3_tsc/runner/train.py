@@ -119,12 +119,8 @@ def _episode_line(summary: dict[str, Any], episodes: int) -> str:
     )
 
 
-def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
-    base, scheme_env = make_training_env(config, run_dir, config.train_demand)
-    first_episode = state["episodes_done"] if state else 0
-    env = _scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config)
-    agents = list(base.possible_agents)
-    spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
+def _independent_learners(config, spaces, state, checkpoint) -> tuple[dict[str, PrioritizedDQN], int]:
+    """Fresh learners, or those of ``checkpoint``; and the control steps done so far."""
     if checkpoint is not None:
         learners = load_learners(checkpoint, spaces, load_buffers=True)
         restore_random_states(state["random"])
@@ -132,9 +128,23 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
     else:
         learners = {
             a: make_learner(*spaces[a], config.learner, learner_seed(config.seed, k), config.planned_learning_steps)
-            for k, a in enumerate(agents)
+            for k, a in enumerate(spaces)
         }
         global_step = 0
+    for learner in learners.values():
+        learner.use_streams(config.sim_workers)
+    return learners, global_step
+
+
+def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
+    if config.sim_workers > 1:
+        return _train_independent_workers(config, run_dir, state, checkpoint, progress, echo)
+    base, scheme_env = make_training_env(config, run_dir, config.train_demand)
+    first_episode = state["episodes_done"] if state else 0
+    env = _scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config)
+    agents = list(base.possible_agents)
+    spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
+    learners, global_step = _independent_learners(config, spaces, state, checkpoint)
     logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
     summaries = []
     try:
@@ -178,6 +188,92 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
     finally:
         logger.close()
         env.close()
+    return summaries
+
+
+def _train_independent_workers(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
+    """K simulation workers run K episodes at a time; the learners stay in this process.
+
+    Same loop as with one simulation, pipelined: as soon as the workers return a step, the next
+    actions are chosen and sent, and the learners store and learn from the step while the
+    workers simulate the next one (actions therefore come from the policy one learning update
+    behind). Transitions are stored worker by worker, each in that worker's replay stream.
+    """
+    from sb3_tsc.runner.workers import SimulationWorkers
+
+    base, scheme_env = make_training_env(config, run_dir, config.train_demand)  # spaces only: no SUMO is started
+    env = _scaled(scheme_env, config)
+    agents = list(base.possible_agents)
+    spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
+    env.close()
+    k_workers = config.sim_workers
+    first_episode = state["episodes_done"] if state else 0
+    if first_episode % k_workers:
+        raise ConfigError(f"the checkpoint is at episode {first_episode}, not a multiple of sim_workers={k_workers}")
+    learners, global_step = _independent_learners(config, spaces, state, checkpoint)
+    logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
+    workers = SimulationWorkers(config, run_dir, k_workers)
+    summaries = []
+
+    def choose(observations: list[dict[str, np.ndarray]]) -> list[dict[str, int]]:
+        return [{a: learners[a].act(obs[a]) for a in agents} for obs in observations]
+
+    try:
+        for first in range(first_episode, config.episodes, k_workers):
+            started = time.perf_counter()
+            obs = workers.reset(list(range(first, first + k_workers)))
+            bar = _progress_bar(progress, config, first, config.env.warmup_s)
+            actions = choose(obs)
+            workers.step_async(actions)
+            while True:
+                steps = workers.step_wait()
+                next_obs = [s.observations for s in steps]
+                ended = steps[0].summary is not None
+                if not ended:
+                    next_actions = choose(next_obs)
+                    workers.step_async(next_actions)  # the workers simulate while the learners learn
+                for k, step in enumerate(steps):
+                    global_step += 1
+                    for a in agents:
+                        learner = learners[a]
+                        before = learner.learning_steps
+                        learner.observe(obs[k][a], actions[k][a], step.rewards[a], next_obs[k][a], step.truncations[a], step.terminations[a], stream=k)
+                        if learner.learning_steps != before:
+                            logger.learner(a, learner.stats, learner.exploration_rate, global_step)
+                if bar is not None:
+                    bar.n = steps[0].time_s
+                    bar.set_postfix(workers=k_workers, delay=f"{steps[0].avg_delay_s:.0f}s", refresh=False)
+                    bar.refresh()
+                if ended:
+                    break
+                obs, actions = next_obs, next_actions
+            if bar is not None:
+                bar.close()
+            wall = time.perf_counter() - started
+            for step in steps:
+                for learner in learners.values():
+                    learner.on_episode_end()
+                summary = dict(step.summary)
+                summary.update(
+                    epsilon=float(np.mean([m.exploration_rate for m in learners.values()])),
+                    global_step=global_step,
+                    wall_s=wall,
+                )
+                logger.episode(summary)
+                summaries.append(summary)
+            saved = save_checkpoint(
+                run_dir,
+                first + k_workers,
+                learners,
+                {"global_step": global_step, "config": config.to_dict(), "mode": "independent", "agents": agents},
+                save_buffers=config.save_replay_buffers,
+            )
+            if echo:
+                for summary in summaries[-k_workers:]:
+                    print(_episode_line(summary, config.episodes) + _size_note(config, saved), flush=True)
+    finally:
+        workers.close()
+        logger.close()
     return summaries
 
 

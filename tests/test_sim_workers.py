@@ -1,0 +1,108 @@
+"""K simulation workers feeding one set of learners: streams kept apart, seeds and schedules kept."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.runner.checkpoint import latest_checkpoint
+from sb3_tsc.runner.config import load_config
+from sb3_tsc.runner.monitor import EpisodeMonitor
+from sb3_tsc.runner.train import _scaled, make_training_env, train
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTROL_STEPS = 10  # 50 s after the 300 s warm-up
+
+
+def small_config(**changes):
+    config = load_config(ROOT / "experiments" / "configs" / "tuned.toml")
+    settings = dict(
+        scheme="s2r2l",
+        episodes=2,
+        seed=5,
+        save_replay_buffers=True,
+        env={"episode_s": 350.0},
+        learner={"learning_starts": 4, "train_freq": 3, "batch_size": 4},
+    )
+    return config.with_overrides(**{**settings, **changes})
+
+
+@pytest.fixture(scope="module")
+def two_worker_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("k2") / "run"
+    summaries = train(small_config(sim_workers=2), run, progress=False, echo=False)
+    buffers = {}
+    for path in sorted((latest_checkpoint(run) / "buffers").glob("*.pkl")):
+        with path.open("rb") as f:
+            buffers[path.stem] = pickle.load(f)
+    return run, summaries, buffers
+
+
+@pytest.fixture(scope="module")
+def one_worker_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("k1") / "run"
+    return run, train(small_config(), run, progress=False, echo=False)
+
+
+def test_each_worker_runs_the_episode_seed_of_a_single_process_run(two_worker_run, one_worker_run):
+    _run, summaries, _buffers = two_worker_run
+    _single, single_summaries = one_worker_run
+    assert [s["episode"] for s in summaries] == [0, 1]
+    assert [s["sumo_seed"] for s in summaries] == [s["sumo_seed"] for s in single_summaries]
+    assert len(set(s["sumo_seed"] for s in summaries)) == 2
+
+
+def test_schedules_count_transitions_as_with_one_worker(two_worker_run, one_worker_run, tmp_path):
+    run, _summaries, buffers = two_worker_run
+    from sb3_tsc.runner.checkpoint import load_learners
+
+    # 2 episodes x 10 control steps = 20 transitions per agent; learning at t = 6, 9, 12, 15, 18
+    assert all(b.n_envs == 2 and [s.size() for s in b.buffers] == [CONTROL_STEPS, CONTROL_STEPS] for b in buffers.values())
+    base, scheme_env = make_training_env(small_config(), tmp_path, "train")
+    spaces = {a: (scheme_env.observation_space(a), scheme_env.action_space(a)) for a in base.possible_agents}
+    learners = load_learners(latest_checkpoint(run), spaces, load_buffers=False)
+    assert {m.num_timesteps for m in learners.values()} == {20}
+    assert {m.learning_steps for m in learners.values()} == {5}
+    # the same run with one simulation learns exactly as often
+    single, _ = one_worker_run
+    one = load_learners(latest_checkpoint(single), spaces, load_buffers=False)
+    assert {m.learning_steps for m in one.values()} == {5}
+    assert {m.exploration_rate for m in one.values()} == {m.exploration_rate for m in learners.values()}
+
+
+@pytest.mark.parametrize("stream", [0, 1])
+def test_a_stream_replays_exactly_in_a_fresh_env(two_worker_run, tmp_path, stream):
+    """Driving a fresh env of that episode with the stored actions gives the stored observations
+    and rewards: every transition sits in its own worker's stream, beside the action taken on it."""
+    _run, _summaries, buffers = two_worker_run
+    config = small_config()
+    base, scheme_env = make_training_env(config, tmp_path, config.train_demand)
+    monitor = EpisodeMonitor(scheme_env, config.seed, first_episode=stream)
+    env = _scaled(monitor, config)
+    obs, _ = env.reset()
+    try:
+        for t in range(CONTROL_STEPS):
+            for a in base.possible_agents:
+                np.testing.assert_array_equal(buffers[a].buffers[stream].observations[t, 0], obs[a])
+            actions = {a: int(buffers[a].buffers[stream].actions[t, 0, 0]) for a in base.possible_agents}
+            obs, rewards, _terms, _truncs, _ = env.step(actions)
+            for a in base.possible_agents:
+                stored = buffers[a].buffers[stream]
+                np.testing.assert_allclose(stored.rewards[t, 0], rewards[a], rtol=1e-6)
+                np.testing.assert_array_equal(stored.next_observations[t, 0], obs[a])
+        assert not base.agents
+    finally:
+        env.close()
+
+
+def test_bad_worker_settings_are_config_errors():
+    with pytest.raises(ConfigError, match="not a multiple of sim_workers=2"):
+        small_config(episodes=3, sim_workers=2)
+    with pytest.raises(ConfigError, match="independent learners only"):
+        small_config(learners="shared", sim_workers=2)
+    with pytest.raises(ConfigError, match="must be at least 1"):
+        small_config(sim_workers=0)
