@@ -773,3 +773,57 @@ def test_shared_buffer_survives_save_and_load_replay_buffer(tmp_path):
     model.replay_buffer = None
     model.load_replay_buffer(tmp_path / "shared.pkl")
     assert isinstance(model.replay_buffer, SharedPrioritizedBuffer) and model.replay_buffer.size() == 15
+
+
+def test_batched_greedy_matches_each_learner_and_its_random_stream():
+    import gymnasium as gym
+
+    from sb3_tsc.learners import LearnerConfig, make_learner
+    from sb3_tsc.learners.batched import BatchedGreedy
+
+    dims = [33, 44, 44, 55, 33]  # three groups of equal observation size
+    learners = {
+        f"a{k}": make_learner(gym.spaces.Box(0, 1, (d,), np.float32), gym.spaces.Discrete(2), LearnerConfig(), k, 100)
+        for k, d in enumerate(dims)
+    }
+    batched = BatchedGreedy(learners)
+    assert sorted(len(agents) for agents, _ in batched.groups) == [1, 2, 2]
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        obs = {a: rng.random(d, dtype=np.float32) for a, d in zip(learners, dims)}
+        q = batched.q_values(obs)
+        for a, m in learners.items():
+            np.testing.assert_allclose(q[a], m.q_values(obs[a][None])[0], rtol=1e-5, atol=1e-6)
+        assert batched.act(obs) == {a: m.act(obs[a], deterministic=True) for a, m in learners.items()}
+    # epsilon-greedy: same draws in the same order as acting agent by agent
+    for m, eps in zip(learners.values(), (0.0, 0.3, 0.6, 0.9, 1.0)):
+        m.exploration_rate = eps
+    obs = {a: rng.random(d, dtype=np.float32) for a, d in zip(learners, dims)}
+    states = [m.action_space.np_random.bit_generator.state for m in learners.values()]
+    np.random.seed(11)
+    one_by_one = [{a: m.act(obs[a]) for a, m in learners.items()} for _ in range(50)]
+    for m, state in zip(learners.values(), states):
+        m.action_space.np_random.bit_generator.state = state
+    np.random.seed(11)
+    assert [batched.epsilon_greedy(obs) for _ in range(50)] == one_by_one
+
+
+def test_batched_greedy_takes_a_new_snapshot_after_learning():
+    import gymnasium as gym
+    import torch as th
+
+    from sb3_tsc.learners import LearnerConfig, make_learner
+    from sb3_tsc.learners.batched import BatchedGreedy
+
+    m = make_learner(gym.spaces.Box(0, 1, (11,), np.float32), gym.spaces.Discrete(2), LearnerConfig(), 0, 100)
+    batched = BatchedGreedy({"a": m})
+    obs = {"a": np.full(11, 0.5, np.float32)}
+    before = batched.q_values(obs)["a"]
+    with th.no_grad():
+        for p in m.q_net.parameters():
+            p.add_(0.1)
+    m.learning_steps += 1
+    batched.sync()
+    after = batched.q_values(obs)["a"]
+    assert not np.allclose(before, after)
+    np.testing.assert_allclose(after, m.q_values(obs["a"][None])[0], rtol=1e-5, atol=1e-6)

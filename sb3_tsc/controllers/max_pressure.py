@@ -41,18 +41,27 @@ class MaxPressure:
             agent: [spec.stage_movements(k) for k in range(spec.n_stages)] for agent, spec in env.lights.items()
         }
 
-    def stage_pressures(self, env: Any, agent: str) -> list[float]:
-        """Pressure of each stage of ``agent`` (equation 5.2)."""
+    def stage_pressures(self, env: Any, agent: str, downstream_cache: dict[str, float] | None = None) -> list[float]:
+        """Pressure of each stage of ``agent`` (equation 5.2).
+
+        ``downstream_cache`` keeps the downstream term of each edge for the other lights of the
+        same control step (it depends on the edge only).
+        """
         spec = env.lights[agent]
         queues = env.edge_queues
         controlled_entries = env.controlled_edges
+        cache = downstream_cache if downstream_cache is not None else {}
 
         def downstream(m: str) -> float:
-            if m not in controlled_entries:
-                return queues.get(m, 0.0)
-            ratios = env.turn_proportions(m)
-            q_m = queues.get(m, 0.0)
-            return sum(p * (q_m * p) for p in ratios.values())
+            value = cache.get(m)
+            if value is None:
+                q_m = queues.get(m, 0.0)
+                if m not in controlled_entries:
+                    value = q_m
+                else:
+                    value = sum(p * (q_m * p) for p in env.turn_proportions(m).values())
+                cache[m] = value
+            return value
 
         weights: dict[tuple[str, str], float] = {}
         for l, m in spec.movements:
@@ -78,6 +87,7 @@ class MaxPressure:
 
     def act(self, env: Any) -> dict[str, int]:
         requests = {}
+        downstream: dict[str, float] = {}
         for agent, timer in env.timers.items():
-            requests[agent] = self.choose(self.stage_pressures(env, agent), timer.stage, timer.must_switch)
+            requests[agent] = self.choose(self.stage_pressures(env, agent, downstream), timer.stage, timer.must_switch)
         return requests

@@ -153,6 +153,7 @@ def evaluate_checkpoint(
     overwrite: bool = False,
     label: str | None = None,
     record_activations: bool = False,
+    scenario: Any = None,
 ) -> dict[str, Any]:
     """Greedy evaluation of trained learners: no exploration, dropout off.
 
@@ -175,6 +176,9 @@ def evaluate_checkpoint(
     record_activations:
         Save every agent's first-layer activations and chosen stage at each control step to
         ``activations.npz`` (keys ``<agent>/features``, ``<agent>/stage``), e.g. for t-SNE.
+    scenario:
+        The scenario the learners were trained on, when it is not the built-in grid (``demand``
+        is then ignored).
     """
     import numpy as np
 
@@ -194,7 +198,8 @@ def evaluate_checkpoint(
         env_changes["timing"] = {**train_cfg.env.timing.__dict__, "max_green_s": float(max_green_s)}
     env_cfg = EnvConfig.from_dict({**train_cfg.env.to_dict(), **env_changes, "seed": train_cfg.seed if seed is None else seed})
     demand = demand or train_cfg.eval_demand
-    scenario = GridScenario(spec=GridSpec(rows=train_cfg.rows, cols=train_cfg.cols), demand=schedule_by_name(demand))
+    if scenario is None:
+        scenario = GridScenario(spec=GridSpec(rows=train_cfg.rows, cols=train_cfg.cols), demand=schedule_by_name(demand))
     out = prepare_out_dir(out_dir, overwrite)
     base = TrafficSignalEnv(scenario, env_cfg, work_dir=out / "sumo")
     env = apply_scheme(base, train_cfg.scheme, train_cfg.self_weight)
@@ -209,10 +214,10 @@ def evaluate_checkpoint(
             return {a: int(q[k].argmax()) for k, a in enumerate(agents)}
 
     else:
-        nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
+        from sb3_tsc.learners.batched import BatchedGreedy
 
-        def greedy(obs):
-            return {a: nets[a].act(obs[a], deterministic=True) for a in agents}
+        nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
+        greedy = BatchedGreedy(nets).act
 
     recorded: dict[str, list] = {}
 

@@ -6,6 +6,7 @@ Independent learners (the thesis) -- read top to bottom:
         reset the env (Max Pressure warm-up inside, nothing stored)
         every control step:
             each agent acts epsilon-greedily on its own (scheme-shaped) observation, dropout off
+              (all agents' Q-networks evaluated in one batch)
             the env advances 5 s; each transition goes into its own agent's buffer
             each learner learns / syncs its target on its own schedule
         log the episode, checkpoint everything atomically
@@ -27,6 +28,7 @@ import torch as th
 from sb3_tsc.env import TrafficSignalEnv
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import PrioritizedDQN, make_learner
+from sb3_tsc.learners.batched import BatchedGreedy
 from sb3_tsc.metrics import write_json
 from sb3_tsc.runner.checkpoint import (
     folder_size_bytes,
@@ -45,9 +47,10 @@ from wrappers import ScaledRewards, apply_scheme
 SHARED = "shared"
 
 
-def make_training_env(config: TrainConfig, run_dir: Path, demand: str, tripinfo: bool = False):
-    """The base env on the built-in grid and the scheme wrapper on top of it."""
-    scenario = GridScenario(spec=GridSpec(rows=config.rows, cols=config.cols), demand=schedule_by_name(demand))
+def make_training_env(config: TrainConfig, run_dir: Path, demand: str, tripinfo: bool = False, scenario: Any = None):
+    """The base env (on ``scenario``, default the built-in grid with ``demand``) and the scheme wrapper on top."""
+    if scenario is None:
+        scenario = GridScenario(spec=GridSpec(rows=config.rows, cols=config.cols), demand=schedule_by_name(demand))
     base = TrafficSignalEnv(scenario, config.env, work_dir=Path(run_dir) / "sumo", tripinfo=tripinfo)
     return base, apply_scheme(base, config.scheme, config.self_weight)
 
@@ -85,6 +88,7 @@ def train(
     resume: bool = False,
     progress: bool = True,
     echo: bool = True,
+    scenario: Any = None,
 ) -> list[dict[str, Any]]:
     """Train (or resume) a run in ``run_dir``; return the summaries of the episodes trained now.
 
@@ -100,14 +104,18 @@ def train(
         Show a progress bar per episode.
     echo:
         Print one line per finished episode.
+    scenario:
+        Train on this scenario (e.g. a ``FileScenario`` of your own network) instead of the
+        built-in grid with ``config.train_demand``. It is not stored in the checkpoint: pass it
+        again when resuming.
     """
     run_dir = Path(run_dir)
     config, state, checkpoint = _prepare(run_dir, config, resume)
     th.set_num_threads(config.torch_threads)
     write_json(run_dir / "config.json", {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps})
     if config.learners == SHARED:
-        return _train_shared(config, run_dir, state, checkpoint, progress, echo)
-    return _train_independent(config, run_dir, state, checkpoint, progress, echo)
+        return _train_shared(config, run_dir, state, checkpoint, progress, echo, scenario)
+    return _train_independent(config, run_dir, state, checkpoint, progress, echo, scenario)
 
 
 def _episode_line(summary: dict[str, Any], episodes: int) -> str:
@@ -136,15 +144,16 @@ def _independent_learners(config, spaces, state, checkpoint) -> tuple[dict[str, 
     return learners, global_step
 
 
-def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
+def _train_independent(config, run_dir, state, checkpoint, progress, echo, scenario=None) -> list[dict[str, Any]]:
     if config.sim_workers > 1:
-        return _train_independent_workers(config, run_dir, state, checkpoint, progress, echo)
-    base, scheme_env = make_training_env(config, run_dir, config.train_demand)
+        return _train_independent_workers(config, run_dir, state, checkpoint, progress, echo, scenario)
+    base, scheme_env = make_training_env(config, run_dir, config.train_demand, scenario=scenario)
     first_episode = state["episodes_done"] if state else 0
     env = _scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config)
     agents = list(base.possible_agents)
     spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
     learners, global_step = _independent_learners(config, spaces, state, checkpoint)
+    acting = BatchedGreedy(learners)
     logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
     summaries = []
     try:
@@ -153,7 +162,7 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
             obs, _infos = env.reset()
             bar = _progress_bar(progress, config, episode, base.time_s)
             while base.agents:
-                actions = {a: learners[a].act(obs[a]) for a in base.agents}
+                actions = acting.epsilon_greedy(obs)
                 next_obs, rewards, terminations, truncations, _infos = env.step(actions)
                 global_step += 1
                 for a, action in actions.items():
@@ -191,7 +200,7 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo) -> li
     return summaries
 
 
-def _train_independent_workers(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
+def _train_independent_workers(config, run_dir, state, checkpoint, progress, echo, scenario=None) -> list[dict[str, Any]]:
     """K simulation workers run K episodes at a time; the learners stay in this process.
 
     Same loop as with one simulation, pipelined: as soon as the workers return a step, the next
@@ -201,7 +210,7 @@ def _train_independent_workers(config, run_dir, state, checkpoint, progress, ech
     """
     from sb3_tsc.runner.workers import SimulationWorkers
 
-    base, scheme_env = make_training_env(config, run_dir, config.train_demand)  # spaces only: no SUMO is started
+    base, scheme_env = make_training_env(config, run_dir, config.train_demand, scenario=scenario)  # spaces only: no SUMO is started
     env = _scaled(scheme_env, config)
     agents = list(base.possible_agents)
     spaces = {a: (env.observation_space(a), env.action_space(a)) for a in agents}
@@ -212,11 +221,13 @@ def _train_independent_workers(config, run_dir, state, checkpoint, progress, ech
         raise ConfigError(f"the checkpoint is at episode {first_episode}, not a multiple of sim_workers={k_workers}")
     learners, global_step = _independent_learners(config, spaces, state, checkpoint)
     logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
-    workers = SimulationWorkers(config, run_dir, k_workers)
+    workers = SimulationWorkers(config, run_dir, k_workers, scenario)
     summaries = []
 
+    acting = BatchedGreedy(learners)
+
     def choose(observations: list[dict[str, np.ndarray]]) -> list[dict[str, int]]:
-        return [{a: learners[a].act(obs[a]) for a in agents} for obs in observations]
+        return [acting.epsilon_greedy(obs) for obs in observations]
 
     try:
         for first in range(first_episode, config.episodes, k_workers):
@@ -334,13 +345,13 @@ def find_wrapper(env: Any, cls: type) -> Any:
     raise LookupError(f"no {cls.__name__} in the env stack")
 
 
-def _train_shared(config, run_dir, state, checkpoint, progress, echo) -> list[dict[str, Any]]:
+def _train_shared(config, run_dir, state, checkpoint, progress, echo, scenario=None) -> list[dict[str, Any]]:
     import supersuit
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
 
-    _base, scheme_env = make_training_env(config, run_dir, config.train_demand)
+    _base, scheme_env = make_training_env(config, run_dir, config.train_demand, scenario=scenario)
     first_episode = state["episodes_done"] if state else 0
     finished: list[dict[str, Any]] = []
     par_env = shared_env_stack(_scaled(EpisodeMonitor(scheme_env, config.seed, first_episode), config), config.agent_id_feature)

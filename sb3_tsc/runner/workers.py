@@ -33,7 +33,7 @@ class WorkerStep:
     summary: dict[str, Any] | None  # set on the episode's last step
 
 
-def _serve(conn, config_dict: dict[str, Any], work_dir: str) -> None:
+def _serve(conn, config_dict: dict[str, Any], work_dir: str, scenario: Any) -> None:
     """Worker process: build the training env, then answer commands until ``close``."""
     from sb3_tsc.runner.config import TrainConfig
     from sb3_tsc.runner.monitor import EpisodeMonitor
@@ -42,7 +42,7 @@ def _serve(conn, config_dict: dict[str, Any], work_dir: str) -> None:
     env = None
     try:
         config = TrainConfig.from_dict(config_dict)
-        base, scheme_env = make_training_env(config, Path(work_dir), config.train_demand)
+        base, scheme_env = make_training_env(config, Path(work_dir), config.train_demand, scenario=scenario)
         monitor = EpisodeMonitor(scheme_env, config.seed)
         env = _scaled(monitor, config)
         conn.send(("ready", None))
@@ -83,15 +83,17 @@ class SimulationWorkers:
         Run folder; worker k simulates in ``run_dir/workers/<k>/sumo``.
     count:
         Number of workers K.
+    scenario:
+        The scenario to simulate (default: the built-in grid with the train demand).
     """
 
-    def __init__(self, config: Any, run_dir: Path, count: int) -> None:
+    def __init__(self, config: Any, run_dir: Path, count: int, scenario: Any = None) -> None:
         ctx = mp.get_context("spawn")
         self._conns = []
         self._procs = []
         for k in range(count):
             parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_serve, args=(child, config.to_dict(), str(Path(run_dir) / "workers" / str(k))), daemon=True)
+            proc = ctx.Process(target=_serve, args=(child, config.to_dict(), str(Path(run_dir) / "workers" / str(k)), scenario), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)
