@@ -122,8 +122,12 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         import torch
 
         torch.set_num_threads(1)
-        # process start-up is not the toolkit's cost: torch builds its optimizer machinery on first use
+        # process start-up is not the toolkit's cost: torch builds its optimizer machinery on first
+        # use, and SB3 and TensorBoard take a moment to import
         torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
+        import sb3_tsc.runner.checkpoint  # noqa: F401
+        import sb3_tsc.runner.evaluate  # noqa: F401
+        import sb3_tsc.runner.train  # noqa: F401
     from sb3_tsc.controllers import MaxPressure
     from sb3_tsc.env import EnvConfig, TrafficSignalEnv
     from sb3_tsc.env.simulation import Simulation
