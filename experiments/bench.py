@@ -191,7 +191,7 @@ MODES = [
     ("max-pressure", "env, Max Pressure", 87.0),
     ("random", "env, random actions", None),
     ("training", "S2R2L training, thesis config", 75.0),
-    ("evaluation", "greedy evaluation (16 learners)", 85.0),
+    ("evaluation", "greedy evaluation, all learners", 85.0),
 ]
 
 
