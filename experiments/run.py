@@ -265,14 +265,14 @@ def cmd_main(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from sb3_tsc.reproduce import execute, load_plan, plan_runs, scale_from_plan
+    from sb3_tsc.reproduce.backends import check_executor
     from sb3_tsc.reproduce.report import write_reports
 
     plan = load_plan(args.plan)
     scale = scale_from_plan(plan, args.scale)
     runs = plan_runs(args.experiments, scale, plan)
     out = Path(args.out)
-    if args.address is not None and args.executor != "ray":
-        raise ConfigError("--address is for --executor ray; drop it or add --executor ray")
+    check_executor(args.executor, args.address)
     where = "Ray" if args.executor == "ray" else "local"
     print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} {where} worker(s), into {out}", flush=True)
     status = execute(runs, out, CONFIGS, workers=args.workers, executor=args.executor, address=args.address)

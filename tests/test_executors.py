@@ -39,7 +39,8 @@ def local_results(tmp_path_factory):
 
 
 def test_ray_runs_the_sweep_like_local_processes(local_results, tmp_path):
-    ray = pytest.importorskip("ray")
+    import ray  # the [ray] extra, which the test command installs
+
     ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
     try:
         bad = RunSpec("sweep/broken", "controller", {"controller": "no-such-controller", "seconds": 400.0, "seed": 3})

@@ -94,13 +94,18 @@ def test_improvement_over_max_pressure_by_hand():
     assert mean_spread([1.0, float("nan"), 3.0]) == (2.0, pytest.approx(1.4142136), 2)
 
 
-def test_quick_testing_end_to_end(tmp_path):
+def quick_testing_command(tmp_path: Path, plan_text: str) -> tuple[list[str], Path]:
+    """``run.py reproduce testing --scale quick`` with the plan ``plan_text``; and its results root."""
     plan = tmp_path / "plan.toml"
+    plan.write_text(plan_text)
+    out = tmp_path / "results"
+    return [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "testing", "--scale", "quick", "--out", str(out), "--plan", str(plan)], out
+
+
+def test_quick_testing_end_to_end(tmp_path):
     text = PLAN.read_text().replace('[testing]           # 5.6.3', '[testing]  # one config for the test\n# 5.6.3')
     text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers', 'schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis"]\ncontrollers')
-    plan.write_text(text)
-    out = tmp_path / "results"
-    cmd = [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "testing", "--scale", "quick", "--out", str(out), "--plan", str(plan)]
+    cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     for name in (
@@ -123,12 +128,9 @@ def test_quick_testing_end_to_end(tmp_path):
 
 
 def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
-    plan = tmp_path / "plan.toml"
     text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
     text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["no-such-config"]', 'schemes = ["s2r2l"]\nconfigs = ["no-such-config"]')
-    plan.write_text(text)
-    out = tmp_path / "results"
-    cmd = [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "testing", "--scale", "quick", "--out", str(out), "--plan", str(plan)]
+    cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 1
     assert "FAILED training/no-such-config/s2r2l/seed0" in proc.stdout

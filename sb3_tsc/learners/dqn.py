@@ -243,17 +243,9 @@ class PrioritizedDQN(DQN):
             raise ValueError("several experience streams need prioritized replay (per.enabled = true)")
         if self.replay_buffer.size() > 0:
             raise ValueError("the replay buffer already holds transitions of another stream layout")
-        lc, per = self.learner_config, self.learner_config.per
+        # the n-step and PER settings SB3 built the single-stream buffer with
         self.replay_buffer = SharedPrioritizedBuffer(
-            self.buffer_size,
-            self.observation_space,
-            self.action_space,
-            self.device,
-            n_envs=streams,
-            n_steps=lc.n_steps,
-            gamma=lc.gamma,
-            alpha=per.alpha,
-            priority_eps=per.priority_eps,
+            self.buffer_size, self.observation_space, self.action_space, self.device, n_envs=streams, **self.replay_buffer_kwargs
         )
 
     def observe(

@@ -100,15 +100,18 @@ class RayCluster:
             self._ray.shutdown()
 
 
+def check_executor(executor: str, address: str | None = None) -> None:
+    """Refuse an unknown executor, or an address without Ray, before anything starts."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"unknown executor '{executor}'; choose one of {', '.join(EXECUTORS)}")
+    if address is not None and executor != "ray":
+        raise ConfigError("--address is for --executor ray; drop it or add --executor ray")
+
+
 def make_backend(executor: str = "local", workers: int | None = None, address: str | None = None):
     """The backend called ``executor`` (``local`` or ``ray``)."""
-    if executor == "local":
-        if address is not None:
-            raise ConfigError("--address is for --executor ray; drop it or add --executor ray")
-        return LocalProcesses(workers)
-    if executor == "ray":
-        return RayCluster(workers, address)
-    raise ConfigError(f"unknown executor '{executor}'; choose one of {', '.join(EXECUTORS)}")
+    check_executor(executor, address)
+    return RayCluster(workers, address) if executor == "ray" else LocalProcesses(workers)
 
 
 def absolute_root(root: str | Path) -> str:

@@ -144,6 +144,35 @@ def _independent_learners(config, spaces, state, checkpoint) -> tuple[dict[str, 
     return learners, global_step
 
 
+def _observe_step(learners, logger, global_step, obs, actions, rewards, next_obs, truncations, terminations, stream=0) -> None:
+    """Hand every agent its transition (agent order: the learners'); log each learning step."""
+    for a, learner in learners.items():
+        before = learner.learning_steps
+        learner.observe(obs[a], actions[a], rewards[a], next_obs[a], truncations[a], terminations[a], stream=stream)
+        if learner.learning_steps != before:
+            logger.learner(a, learner.stats, learner.exploration_rate, global_step)
+
+
+def _end_episode(learners, logger, monitor_summary, global_step, wall_s) -> dict[str, Any]:
+    """Advance every learner's episode clock; log and return the episode's summary."""
+    for learner in learners.values():
+        learner.on_episode_end()
+    summary = dict(monitor_summary)
+    summary.update(epsilon=float(np.mean([m.exploration_rate for m in learners.values()])), global_step=global_step, wall_s=wall_s)
+    logger.episode(summary)
+    return summary
+
+
+def _save_independent(run_dir, episodes_done, learners, global_step, config, agents) -> Path:
+    return save_checkpoint(
+        run_dir,
+        episodes_done,
+        learners,
+        {"global_step": global_step, "config": config.to_dict(), "mode": "independent", "agents": agents},
+        save_buffers=config.save_replay_buffers,
+    )
+
+
 def _train_independent(config, run_dir, state, checkpoint, progress, echo, scenario=None) -> list[dict[str, Any]]:
     if config.sim_workers > 1:
         return _train_independent_workers(config, run_dir, state, checkpoint, progress, echo, scenario)
@@ -165,32 +194,13 @@ def _train_independent(config, run_dir, state, checkpoint, progress, echo, scena
                 actions = acting.epsilon_greedy(obs)
                 next_obs, rewards, terminations, truncations, _infos = env.step(actions)
                 global_step += 1
-                for a, action in actions.items():
-                    learner = learners[a]
-                    before = learner.learning_steps
-                    learner.observe(obs[a], action, rewards[a], next_obs[a], truncations[a], terminations[a])
-                    if learner.learning_steps != before:
-                        logger.learner(a, learner.stats, learner.exploration_rate, global_step)
+                _observe_step(learners, logger, global_step, obs, actions, rewards, next_obs, truncations, terminations)
                 obs = next_obs
                 _advance_bar(bar, base, learners)
             if bar is not None:
                 bar.close()
-            for learner in learners.values():
-                learner.on_episode_end()
-            summary = dict(find_wrapper(env, EpisodeMonitor).last_summary)
-            summary.update(
-                epsilon=float(np.mean([m.exploration_rate for m in learners.values()])),
-                global_step=global_step,
-                wall_s=time.perf_counter() - started,
-            )
-            logger.episode(summary)
-            saved = save_checkpoint(
-                run_dir,
-                episode + 1,
-                learners,
-                {"global_step": global_step, "config": config.to_dict(), "mode": "independent", "agents": agents},
-                save_buffers=config.save_replay_buffers,
-            )
+            summary = _end_episode(learners, logger, find_wrapper(env, EpisodeMonitor).last_summary, global_step, time.perf_counter() - started)
+            saved = _save_independent(run_dir, episode + 1, learners, global_step, config, agents)
             summaries.append(summary)
             if echo:
                 print(_episode_line(summary, config.episodes) + _size_note(config, saved), flush=True)
@@ -223,7 +233,6 @@ def _train_independent_workers(config, run_dir, state, checkpoint, progress, ech
     logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
     workers = SimulationWorkers(config, run_dir, k_workers, scenario)
     summaries = []
-
     acting = BatchedGreedy(learners)
 
     def choose(observations: list[dict[str, np.ndarray]]) -> list[dict[str, int]]:
@@ -245,12 +254,7 @@ def _train_independent_workers(config, run_dir, state, checkpoint, progress, ech
                     workers.step_async(next_actions)  # the workers simulate while the learners learn
                 for k, step in enumerate(steps):
                     global_step += 1
-                    for a in agents:
-                        learner = learners[a]
-                        before = learner.learning_steps
-                        learner.observe(obs[k][a], actions[k][a], step.rewards[a], next_obs[k][a], step.truncations[a], step.terminations[a], stream=k)
-                        if learner.learning_steps != before:
-                            logger.learner(a, learner.stats, learner.exploration_rate, global_step)
+                    _observe_step(learners, logger, global_step, obs[k], actions[k], step.rewards, next_obs[k], step.truncations, step.terminations, stream=k)
                 if bar is not None:
                     bar.n = steps[0].time_s
                     bar.set_postfix(workers=k_workers, delay=f"{steps[0].avg_delay_s:.0f}s", refresh=False)
@@ -261,24 +265,8 @@ def _train_independent_workers(config, run_dir, state, checkpoint, progress, ech
             if bar is not None:
                 bar.close()
             wall = time.perf_counter() - started
-            for step in steps:
-                for learner in learners.values():
-                    learner.on_episode_end()
-                summary = dict(step.summary)
-                summary.update(
-                    epsilon=float(np.mean([m.exploration_rate for m in learners.values()])),
-                    global_step=global_step,
-                    wall_s=wall,
-                )
-                logger.episode(summary)
-                summaries.append(summary)
-            saved = save_checkpoint(
-                run_dir,
-                first + k_workers,
-                learners,
-                {"global_step": global_step, "config": config.to_dict(), "mode": "independent", "agents": agents},
-                save_buffers=config.save_replay_buffers,
-            )
+            summaries += [_end_episode(learners, logger, step.summary, global_step, wall) for step in steps]
+            saved = _save_independent(run_dir, first + k_workers, learners, global_step, config, agents)
             if echo:
                 for summary in summaries[-k_workers:]:
                     print(_episode_line(summary, config.episodes) + _size_note(config, saved), flush=True)
