@@ -36,8 +36,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 CONFIGS = Path(__file__).resolve().parent / "configs"
 SECTIONS = ("modes", "scaling", "memory", "parallel")
 
@@ -98,11 +96,11 @@ def in_child(fn, *args) -> Any:
 
 
 def scenario_of(network: dict[str, Any], demand: str = "test"):
-    from sb3_tsc.scenario import FileScenario, GridScenario, GridSpec, schedule_by_name
+    from sb3_tsc.runner import ScenarioConfig
 
     if network["kind"] == "grid":
-        return GridScenario(spec=GridSpec(rows=network["n"], cols=network["n"]), demand=schedule_by_name(demand))
-    return FileScenario(net_file=network["net"], route_files=[network["routes"]])
+        return ScenarioConfig(rows=network["n"], cols=network["n"], demand=demand)
+    return ScenarioConfig(net=network["net"], routes=(network["routes"],))
 
 
 def thesis_config(seconds: float, seed: int):
@@ -126,22 +124,23 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         # use, and SB3 and TensorBoard take a moment to import
         torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
         import sb3_tsc.runner.checkpoint  # noqa: F401
-        import sb3_tsc.runner.evaluate  # noqa: F401
-        import sb3_tsc.runner.train  # noqa: F401
+        import sb3_tsc.runner.evaluation  # noqa: F401
+        import sb3_tsc.runner.training  # noqa: F401
     from sb3_tsc.controllers import MaxPressure
-    from sb3_tsc.env import EnvConfig, TrafficSignalEnv
+    from sb3_tsc.env import EnvConfig
     from sb3_tsc.env.simulation import Simulation
+    from sb3_tsc.runner import make_env
 
     timers = time_sumo_steps()
     work_dir = Path(work)
     config = EnvConfig(episode_s=seconds, seed=seed)
     steps = 0
     if mode == "sumo":
-        env = TrafficSignalEnv(scenario_of(network), config, work_dir=work_dir / "sumo-alone", tripinfo=False)
+        env = make_env(scenario_of(network), config, work_dir=work_dir / "sumo-alone", tripinfo=False)
         sim = Simulation("libsumo")
         sumo_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))  # the seed env.reset(seed) gives SUMO
         t0 = time.perf_counter()
-        api = sim.start(env._sumo_args(sumo_seed))
+        api = sim.start(env.sumo_command_args(sumo_seed))
         t = 0.0
         while t < seconds:
             t += config.timing.control_step_s
@@ -150,7 +149,7 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         wall = time.perf_counter() - t0
         sim.close()
     elif mode in ("max-pressure", "random"):
-        env = TrafficSignalEnv(scenario_of(network), config, work_dir=work_dir / mode, tripinfo=False)
+        env = make_env(scenario_of(network), config, work_dir=work_dir / mode, tripinfo=False)
         mp_controller = MaxPressure()
         t0 = time.perf_counter()
         env.reset(seed=seed)
@@ -164,7 +163,7 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         wall = time.perf_counter() - t0
         env.close()
     elif mode == "training":
-        from sb3_tsc.runner.train import train
+        from sb3_tsc.runner import train
 
         config_t = thesis_config(seconds, seed)
         demand = "train" if network["kind"] == "grid" else None
@@ -174,10 +173,11 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         wall = time.perf_counter() - t0
         steps = config_t.control_steps_per_episode
     elif mode == "evaluation":
-        from sb3_tsc.runner.evaluate import evaluate_checkpoint
+        from sb3_tsc.runner import checkpoint_config, evaluate
 
         t0 = time.perf_counter()
-        summary = evaluate_checkpoint(work_dir / "training", work_dir / "evaluation", seconds=seconds, seed=seed, progress=False, overwrite=True, scenario=scenario_of(network))
+        config_e = checkpoint_config(work_dir / "training", scenario=scenario_of(network), env={"episode_s": seconds, "seed": seed})
+        summary = evaluate(config_e, work_dir / "evaluation", progress=False, overwrite=True)
         wall = time.perf_counter() - t0
         steps = summary["control_steps"]
     else:
@@ -219,13 +219,14 @@ def pairs_per_origin(n: int) -> float:
 def grid_under_max_pressure(n: int, seconds: float, seed: int) -> dict[str, float]:
     """Child process: an n x n grid at the 4 x 4 test demand per entrance, under Max Pressure."""
     from sb3_tsc.controllers import MaxPressure
-    from sb3_tsc.env import EnvConfig, TrafficSignalEnv
+    from sb3_tsc.env import EnvConfig
+    from sb3_tsc.runner import make_env
     from sb3_tsc.scenario import TEST_SCHEDULE, DemandSchedule, GridScenario, GridSpec
 
     timers = time_sumo_steps()
     scale = pairs_per_origin(4) / pairs_per_origin(n)
     demand = DemandSchedule(f"test-per-entrance-{n}x{n}", tuple(p * scale for p in TEST_SCHEDULE.probabilities))
-    env = TrafficSignalEnv(GridScenario(spec=GridSpec(rows=n, cols=n), demand=demand), EnvConfig(episode_s=seconds, seed=seed), tripinfo=False)
+    env = make_env(GridScenario(spec=GridSpec(rows=n, cols=n), demand=demand), EnvConfig(episode_s=seconds, seed=seed), tripinfo=False)
     controller = MaxPressure()
     t0 = time.perf_counter()
     env.reset(seed=seed)
@@ -277,21 +278,20 @@ def training_with_full_buffers(seconds: float, seed: int, work: str) -> dict[str
     import torch
 
     torch.set_num_threads(1)
-    import sb3_tsc.runner.train as train_module
+    from sb3_tsc.learners import make_learner
+    from sb3_tsc.runner import train
 
     rng = np.random.default_rng(seed)
     sizes: list[int] = []
-    original = train_module.make_learner
 
     def make_full_learner(*args, **kwargs):
-        learner = original(*args, **kwargs)
+        learner = make_learner(*args, **kwargs)
         sizes.append(fill_buffer(learner, rng))
         return learner
 
-    train_module.make_learner = make_full_learner
     config = thesis_config(seconds, seed)
     t0 = time.perf_counter()
-    train_module.train(config, Path(work) / "full-buffers", progress=False, echo=False)
+    train(config, Path(work) / "full-buffers", progress=False, echo=False, learner_factory=make_full_learner)
     return {"wall_s": time.perf_counter() - t0, "buffer_mb": sum(sizes) / 2**20, "learners": len(sizes), "capacity": config.learner.buffer_size, "rss_mb": peak_rss_mb()}
 
 
@@ -326,7 +326,7 @@ def training_throughput(k: int, episodes: int, seconds: float, seed: int, work: 
     import torch
 
     torch.set_num_threads(1)
-    from sb3_tsc.runner.train import train
+    from sb3_tsc.runner import train
 
     config = thesis_config(seconds, seed).with_overrides(episodes=episodes, sim_workers=k)
     t0 = time.perf_counter()

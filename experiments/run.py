@@ -17,10 +17,11 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
-
-from sb3_tsc.errors import ConfigError  # noqa: E402
+from sb3_tsc.env import EnvConfig, SignalTiming
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.runner.config import DEFAULT_COMPARE_SECONDS, EvalConfig, ScenarioConfig, TrainConfig
 
 CONFIGS = Path(__file__).resolve().parent / "configs"
 DEFAULT_CONFIG = CONFIGS / "thesis.toml"
@@ -28,6 +29,9 @@ DEFAULT_CONFIG = CONFIGS / "thesis.toml"
 # on the test demand. Small on purpose (a few minutes on 2 cores); it shows the pipeline, it is
 # far too short to learn a good policy.
 MAIN_JOB = {"episodes": 3, "train_seconds": 2000.0, "eval_seconds": 4000.0}
+# Defaults shown in --help come from the run configurations themselves (argparse defaults are
+# None, so an option not given leaves the configuration's value).
+ENV, TIMING, SCENARIO, EVAL, TRAIN = EnvConfig(), SignalTiming(), ScenarioConfig(), EvalConfig(), TrainConfig()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -48,13 +52,12 @@ def _positive(kind: type):
     return parse
 
 
-def _add_episode_args(p: argparse.ArgumentParser, default_seconds: float | None) -> None:
+def _add_episode_args(p: argparse.ArgumentParser, default_seconds: str) -> None:
     e = p.add_argument_group("episode")
-    help_s = f"episode length in simulated s (default {default_seconds:g})" if default_seconds else "episode length in simulated s"
-    e.add_argument("--seconds", type=_positive(float), default=default_seconds, help=help_s)
-    e.add_argument("--seed", type=int, default=None, help="seed (default 0)")
-    e.add_argument("--demand", default=None, help="built-in grid demand schedule: train or test (default test)")
-    e.add_argument("--max-green-s", type=float, default=None, help="maximum green (default 60)")
+    e.add_argument("--seconds", type=_positive(float), help=f"episode length in simulated s (default {default_seconds})")
+    e.add_argument("--seed", type=int, help=f"seed (default {ENV.seed})")
+    e.add_argument("--demand", help=f"built-in grid demand schedule: train or test (default {SCENARIO.demand})")
+    e.add_argument("--max-green-s", type=float, help=f"maximum green (default {TIMING.max_green_s:g})")
     e.add_argument("--no-progress", action="store_true", help="no progress bar")
     e.add_argument("--out", help="run folder (default runs/<command>-<time>)")
     e.add_argument("--overwrite", action="store_true", help="allow writing over a finished run in --out")
@@ -70,23 +73,22 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
         help="your own schedule for the built-in grid: per-second release probability of every OD pair, "
         "one value per period of equal length (overrides --demand)",
     )
-    g.add_argument("--rows", type=_positive(int), default=4, help="built-in grid rows (default 4)")
-    g.add_argument("--cols", type=_positive(int), default=4, help="built-in grid columns (default 4)")
+    g.add_argument("--rows", type=_positive(int), help=f"built-in grid rows (default {SCENARIO.rows})")
+    g.add_argument("--cols", type=_positive(int), help=f"built-in grid columns (default {SCENARIO.cols})")
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
-    g.add_argument("--routes", nargs="+", default=[], help="route/trip files for --net")
+    g.add_argument("--routes", nargs="+", help="route/trip files for --net")
     g.add_argument("--sumocfg", help="a SUMO configuration instead of --net/--routes")
     t = p.add_argument_group("signals and SUMO")
-    t.add_argument("--warmup-s", type=float, default=300.0, help="Max Pressure warm-up before control and metrics (default 300)")
-    t.add_argument("--min-green-s", type=float, default=10.0)
-    t.add_argument("--yellow-s", type=float, default=3.0)
-    t.add_argument("--all-red-s", type=float, default=0.0)
-    t.add_argument("--control-step-s", type=float, default=5.0)
+    t.add_argument("--warmup-s", type=float, help=f"Max Pressure warm-up before control and metrics (default {ENV.warmup_s:g})")
+    t.add_argument("--min-green-s", type=float, help=f"(default {TIMING.min_green_s:g})")
+    t.add_argument("--yellow-s", type=float, help=f"(default {TIMING.yellow_s:g})")
+    t.add_argument("--all-red-s", type=float, help=f"(default {TIMING.all_red_s:g})")
+    t.add_argument("--control-step-s", type=float, help=f"(default {TIMING.control_step_s:g})")
     t.add_argument(
         "--max-depart-delay-s",
-        default="120",
-        help="drop (and count) vehicles that cannot enter within this many s; 'none' keeps them all (default 120)",
+        help=f"drop (and count) vehicles that cannot enter within this many s; 'none' keeps them all (default {ENV.max_depart_delay_s:g})",
     )
-    t.add_argument("--backend", default="libsumo", help="libsumo (default) or traci")
+    t.add_argument("--backend", help=f"libsumo or traci (default {ENV.backend})")
     t.add_argument("--gui", action="store_true", help="watch in sumo-gui (uses traci)")
 
 
@@ -99,49 +101,45 @@ def _max_depart_delay(text: str) -> float | None:
         raise ConfigError(f"--max-depart-delay-s '{text}' is not a number; give seconds or 'none'") from None
 
 
-def _build(args: argparse.Namespace):
-    """Scenario and env config of a controller run."""
-    from sb3_tsc.env import EnvConfig, SignalTiming
-    from sb3_tsc.scenario import DemandSchedule, FileScenario, GridScenario, GridSpec, schedule_by_name
+def _given(**values: Any) -> dict[str, Any]:
+    return {k: v for k, v in values.items() if v is not None}
 
-    if args.net or args.sumocfg:
-        scenario = FileScenario(net_file=args.net, route_files=args.routes, sumocfg=args.sumocfg)
-    else:
-        if args.routes:
-            raise ConfigError("--routes needs --net; give the network the routes belong to")
-        demand = DemandSchedule("custom", tuple(args.probabilities)) if args.probabilities else schedule_by_name(args.demand or "test")
-        scenario = GridScenario(spec=GridSpec(rows=args.rows, cols=args.cols), demand=demand)
-    timing = SignalTiming(
-        control_step_s=args.control_step_s,
-        yellow_s=args.yellow_s,
-        all_red_s=args.all_red_s,
-        min_green_s=args.min_green_s,
-        max_green_s=60.0 if args.max_green_s is None else args.max_green_s,
+
+def _env_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """The environment settings given on the command line (the seed aside), as changes to a configuration."""
+    changes = _given(episode_s=args.seconds)
+    timing = _given(max_green_s=args.max_green_s)
+    if hasattr(args, "warmup_s"):  # commands with the signal options
+        changes.update(_given(warmup_s=args.warmup_s, backend=args.backend, gui=args.gui or None))
+        if args.max_depart_delay_s is not None:
+            changes["max_depart_delay_s"] = _max_depart_delay(args.max_depart_delay_s)
+        timing.update(
+            _given(control_step_s=args.control_step_s, yellow_s=args.yellow_s, all_red_s=args.all_red_s, min_green_s=args.min_green_s)
+        )
+    if timing:
+        changes["timing"] = timing
+    return changes
+
+
+def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
+    """The evaluation the options describe (a rule-based controller on a scenario)."""
+    scenario = ScenarioConfig(
+        **_given(
+            rows=args.rows,
+            cols=args.cols,
+            demand=args.demand,
+            probabilities=args.probabilities,
+            net=args.net,
+            routes=args.routes,
+            sumocfg=args.sumocfg,
+        )
     )
-    config = EnvConfig(
-        timing=timing,
-        episode_s=args.seconds,
-        warmup_s=args.warmup_s,
-        max_depart_delay_s=_max_depart_delay(args.max_depart_delay_s),
-        backend=args.backend,
-        gui=args.gui,
-        seed=0 if args.seed is None else args.seed,
-    )
-    return scenario, config
+    env = EnvConfig.from_dict({**defaults, **_env_changes(args), **_given(seed=args.seed)})
+    return EvalConfig(env=env, scenario=scenario, **_given(controller=getattr(args, "controller", None), cycle_s=args.cycle_s))
 
 
 def _default_out(command: str) -> Path:
     return Path("runs") / f"{command}-{time.strftime('%Y%m%d-%H%M%S')}"
-
-
-def _controller(name: str, args: argparse.Namespace):
-    from sb3_tsc.controllers import make_controller
-
-    if name == "fixed-time":
-        return make_controller(name, cycle_s=args.cycle_s)
-    if name == "random":
-        return make_controller(name, seed=0 if args.seed is None else args.seed)
-    return make_controller(name)
 
 
 # -- commands ---------------------------------------------------------------------------------------
@@ -149,20 +147,16 @@ def _controller(name: str, args: argparse.Namespace):
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from sb3_tsc.report import comparison_text
-    from sb3_tsc.runner import evaluate_checkpoint, evaluate_controller
+    from sb3_tsc.runner import checkpoint_config, evaluate
 
     if args.checkpoint:
+        env = {**_env_changes(args), **_given(seed=args.seed)}
+        config = checkpoint_config(args.checkpoint, demand=args.demand, env=env)
         out = Path(args.out) if args.out else _default_out("evaluate-checkpoint")
-        summary = evaluate_checkpoint(
-            args.checkpoint, out, args.demand, args.seconds, args.max_green_s, args.seed, not args.no_progress, args.overwrite
-        )
     else:
-        if args.seconds is None:
-            args.seconds = 20000.0
-        scenario, config = _build(args)
-        controller = _controller(args.controller, args)
-        out = Path(args.out) if args.out else _default_out(f"evaluate-{args.controller}")
-        summary = evaluate_controller(controller, args.controller, scenario, config, out, not args.no_progress, args.overwrite)
+        config = _eval_config(args)
+        out = Path(args.out) if args.out else _default_out(f"evaluate-{config.controller}")
+    summary = evaluate(config, out, progress=not args.no_progress, overwrite=args.overwrite)
     print(comparison_text([summary]))
     print(f"run folder: {out}")
     return 0
@@ -171,23 +165,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_compare(args: argparse.Namespace) -> int:
     from sb3_tsc.runner.compare import compare_controllers
 
-    scenario, config = _build(args)
+    config = _eval_config(args, episode_s=DEFAULT_COMPARE_SECONDS)
     out = Path(args.out) if args.out else _default_out("compare")
-    controllers = {name: _controller(name, args) for name in args.controllers}
-    compare_controllers(controllers, scenario, config, out, progress=not args.no_progress, overwrite=args.overwrite)
+    compare_controllers(config, args.controllers, out, progress=not args.no_progress, overwrite=args.overwrite)
     return 0
 
 
-def _train_config(args: argparse.Namespace):
+def _train_config(args: argparse.Namespace) -> TrainConfig:
     from sb3_tsc.runner.config import load_config
 
-    config = load_config(args.config)
-    env: dict = {}
-    if args.seconds is not None:
-        env["episode_s"] = args.seconds
-    if args.max_green_s is not None:
-        env["timing"] = {**config.env.timing.__dict__, "max_green_s": args.max_green_s}
-    return config.with_overrides(
+    return load_config(args.config).with_overrides(
         scheme=args.scheme,
         self_weight=args.self_weight,
         learners=args.learners,
@@ -197,23 +184,18 @@ def _train_config(args: argparse.Namespace):
         train_demand=args.demand,
         save_replay_buffers=True if args.save_replay_buffers else None,
         sim_workers=args.sim_workers,
-        env=env or None,
+        env=_env_changes(args) or None,
     )
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from sb3_tsc.runner.train import train
+    from sb3_tsc.runner import train
 
     if args.resume:
         out = Path(args.resume)
         if args.out and Path(args.out) != out:
             raise ConfigError("--resume continues the run in its own folder; drop --out")
-        config = None
-        if args.episodes is not None:
-            from sb3_tsc.runner.config import TrainConfig
-
-            config = TrainConfig(episodes=args.episodes)
-        summaries = train(config, out, resume=True, progress=not args.no_progress)
+        summaries = train(None, out, resume=True, progress=not args.no_progress, episodes=args.episodes)
     else:
         config = _train_config(args)
         out = Path(args.out) if args.out else _default_out(f"train-{config.scheme}")
@@ -226,14 +208,9 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_main(args: argparse.Namespace) -> int:
     """Short S2R2L training, then S2R2L (greedy) and Max Pressure on the test demand."""
-    from sb3_tsc.controllers import MaxPressure
-    from sb3_tsc.env import EnvConfig
     from sb3_tsc.metrics import atomic_write_text
     from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
-    from sb3_tsc.runner import evaluate_checkpoint, evaluate_controller
-    from sb3_tsc.runner.config import load_config
-    from sb3_tsc.runner.train import train
-    from sb3_tsc.scenario import GridScenario, TEST_SCHEDULE
+    from sb3_tsc.runner import checkpoint_config, evaluate, load_config, train
 
     out = Path(args.out) if args.out else _default_out("main")
     if (out / "comparison.md").exists():
@@ -245,9 +222,10 @@ def cmd_main(args: argparse.Namespace) -> int:
     print(f"training S2R2L: {config.episodes} episodes of {config.env.episode_s:g} simulated s on the train demand", flush=True)
     train(config, out / "train", progress=progress)
     print(f"evaluating on the test demand ({MAIN_JOB['eval_seconds']:g} s): S2R2L greedy, then Max Pressure", flush=True)
-    learned = evaluate_checkpoint(out / "train", out / "s2r2l", seconds=MAIN_JOB["eval_seconds"], progress=progress)
-    env_cfg = EnvConfig.from_dict({**config.env.to_dict(), "episode_s": MAIN_JOB["eval_seconds"], "seed": config.seed})
-    mp = evaluate_controller(MaxPressure(), "max-pressure", GridScenario(demand=TEST_SCHEDULE), env_cfg, out / "max-pressure", progress)
+    test_episode = {"episode_s": MAIN_JOB["eval_seconds"]}
+    learned = evaluate(checkpoint_config(out / "train", env=test_episode), out / "s2r2l", progress)
+    mp_env = EnvConfig.from_dict({**config.env.to_dict(), **test_episode, "seed": config.seed})
+    mp = evaluate(EvalConfig(env=mp_env, scenario=ScenarioConfig(demand="test"), controller="max-pressure"), out / "max-pressure", progress)
     summaries = [learned, mp]
     scale = (
         f"Scale: S2R2L trained {config.episodes} episodes x {config.env.episode_s:g} s (train demand), thesis "
@@ -298,22 +276,22 @@ def make_parser() -> argparse.ArgumentParser:
 
     tr = sub.add_parser("train", help="train learners (one per agent, or shared) on the built-in grid")
     tr.add_argument("--config", default=str(DEFAULT_CONFIG), help="TOML configuration (default experiments/configs/thesis.toml)")
-    tr.add_argument("--scheme", help="idql, s2rl or s2r2l (default from the config: s2r2l)")
-    tr.add_argument("--self-weight", type=float, help="S2R2L weight n of the agent's own reward (default 2)")
-    tr.add_argument("--learners", help="independent (default) or shared")
+    tr.add_argument("--scheme", help=f"idql, s2rl or s2r2l (default from the config: {TRAIN.scheme})")
+    tr.add_argument("--self-weight", type=float, help=f"S2R2L weight n of the agent's own reward (default {TRAIN.self_weight:g})")
+    tr.add_argument("--learners", help=f"independent or shared (default {TRAIN.learners})")
     tr.add_argument("--agent-id", action="store_true", help="shared learners: append a one-hot agent id")
-    tr.add_argument("--episodes", type=_positive(int), help="training episodes (default 50)")
+    tr.add_argument("--episodes", type=_positive(int), help=f"training episodes (default from the config: {TRAIN.episodes})")
     tr.add_argument("--save-replay-buffers", action="store_true", help="checkpoint the replay buffers too (large)")
-    tr.add_argument("--sim-workers", type=_positive(int), help="simulation processes feeding the learners, K episodes at a time (default 1)")
+    tr.add_argument("--sim-workers", type=_positive(int), help=f"simulation processes feeding the learners, K episodes at a time (default {TRAIN.sim_workers})")
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
-    _add_episode_args(tr, default_seconds=None)
+    _add_episode_args(tr, default_seconds="from the config")
     tr.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="one recorded episode of a controller or of trained learners")
-    ev.add_argument("--controller", default="max-pressure", help="max-pressure (default), fixed-time or random")
+    ev.add_argument("--controller", help=f"max-pressure, fixed-time or random (default {EVAL.controller})")
     ev.add_argument("--checkpoint", metavar="DIR", help="evaluate the trained learners of a training run (greedy)")
-    ev.add_argument("--cycle-s", type=_positive(float), default=60.0, help="fixed-time cycle length (default 60)")
-    _add_episode_args(ev, default_seconds=None)
+    ev.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")
+    _add_episode_args(ev, default_seconds=f"{ENV.episode_s:g}; with --checkpoint the run's")
     _add_scenario_args(ev)
     ev.set_defaults(func=cmd_evaluate)
 
@@ -329,8 +307,8 @@ def make_parser() -> argparse.ArgumentParser:
 
     cp = sub.add_parser("compare", help="several controllers on the same scenario, tabulated")
     cp.add_argument("--controllers", nargs="+", default=["max-pressure", "fixed-time"], help="controllers to compare")
-    cp.add_argument("--cycle-s", type=_positive(float), default=60.0, help="fixed-time cycle length (default 60)")
-    _add_episode_args(cp, default_seconds=4000.0)
+    cp.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")
+    _add_episode_args(cp, default_seconds=f"{DEFAULT_COMPARE_SECONDS:g}")
     _add_scenario_args(cp)
     cp.set_defaults(func=cmd_compare)
     return parser

@@ -8,6 +8,7 @@ import pytest
 from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage, make_controller
 from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, TrafficSignalEnv, read_traffic_lights
 from sb3_tsc.errors import ConfigError
+from sb3_tsc.runner import make_env
 from sb3_tsc.scenario import GridScenario
 
 
@@ -95,7 +96,7 @@ def test_max_pressure_must_switch_and_ties(lights):
 
 
 def test_max_pressure_matches_lqf_in_simulation():
-    env = TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=600.0, warmup_s=100.0))
+    env = make_env(GridScenario(), EnvConfig(episode_s=600.0, warmup_s=100.0))
     env.reset(seed=2)
     mp = MaxPressure()
     checked = 0

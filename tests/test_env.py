@@ -11,8 +11,9 @@ from pettingzoo.test import parallel_api_test
 from sb3_tsc.controllers import MaxPressure
 from sb3_tsc.env import EnvConfig, SignalTiming, TrafficSignalEnv
 from sb3_tsc.errors import ConfigError, EpisodeError
+from sb3_tsc.runner import make_env
 from sb3_tsc.scenario import FileScenario, GridScenario
-from wrappers import apply_scheme
+from sb3_tsc.wrappers import apply_scheme
 
 
 def empty_env(grid_net, empty_routes, episode_s=200.0, **kwargs) -> TrafficSignalEnv:
@@ -132,7 +133,7 @@ def test_min_max_green_and_yellow(grid_net, empty_routes, request_kind):
 
 
 def test_end_to_end_test_demand_under_max_pressure(tmp_path):
-    env = TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=700.0), work_dir=tmp_path)
+    env = make_env(GridScenario(), EnvConfig(episode_s=700.0), work_dir=tmp_path)
     obs, _ = env.reset(seed=1)
     mp = MaxPressure()
     rows = []
@@ -157,13 +158,13 @@ def test_end_to_end_test_demand_under_max_pressure(tmp_path):
 
 @pytest.mark.parametrize("scheme", ["idql", "s2rl", "s2r2l"])
 def test_parallel_api(scheme):
-    env = apply_scheme(TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0)), scheme)
+    env = apply_scheme(make_env(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0)), scheme)
     parallel_api_test(env, num_cycles=100)
     env.close()
 
 
 def test_scheme_observation_sizes():
-    env = apply_scheme(TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0)), "s2rl")
+    env = apply_scheme(make_env(GridScenario(), EnvConfig(episode_s=400.0)), "s2rl")
     sizes = {a: env.observation_space(a).shape[0] for a in env.possible_agents}
     assert sizes["X11"] == 33 and sizes["X12"] == 44 and sizes["X22"] == 55 and sizes["X44"] == 33
     assert sorted(set(sizes.values())) == [33, 44, 55]
@@ -207,7 +208,7 @@ def test_second_libsumo_env_in_one_process_is_refused(grid_net, empty_routes):
 
 def test_seeded_episodes_repeat(tmp_path):
     def run(seed):
-        env = TrafficSignalEnv(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0))
+        env = make_env(GridScenario(), EnvConfig(episode_s=400.0, warmup_s=100.0))
         env.reset(seed=seed)
         mp = MaxPressure()
         while env.agents:

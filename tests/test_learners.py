@@ -19,6 +19,7 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import (
     ExplorationConfig,
     LearnerConfig,
+    LockstepLearner,
     PERConfig,
     PrioritizedDQN,
     PrioritizedNStepReplayBuffer,
@@ -40,6 +41,16 @@ def box(dim: int) -> gym.spaces.Box:
 
 def learner(obs_dim: int = 2, seed: int = 0, beta_anneal_steps: int = 100, **config) -> PrioritizedDQN:
     return make_learner(box(obs_dim), DISCRETE2, LearnerConfig(**config), seed, beta_anneal_steps)
+
+
+def observe(model: PrioritizedDQN, *transition, **kwargs) -> bool:
+    """Feed one transition as the lockstep runner does."""
+    return LockstepLearner(model).observe(*transition, **kwargs)
+
+
+def act(model: PrioritizedDQN, obs: np.ndarray, deterministic: bool = False) -> int:
+    """The learner's (epsilon-greedy) action for one observation, through SB3's ``predict``."""
+    return int(model.predict(obs, deterministic=deterministic)[0])
 
 
 def per_buffer(buffer_size: int = 8, n_steps: int = 1, gamma: float = 0.99, **kwargs) -> PrioritizedNStepReplayBuffer:
@@ -383,9 +394,9 @@ def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
     # the net is left in training mode here: q_values / act must switch dropout off themselves
 
     first_q = model.q_values(obs[None])
-    first_a = model.act(obs, deterministic=True)
+    first_a = act(model, obs, deterministic=True)
     for _ in range(200):
-        assert model.act(obs, deterministic=True) == first_a
+        assert act(model, obs, deterministic=True) == first_a
         np.testing.assert_array_equal(model.q_values(obs[None]), first_q)
 
     dropout_online = model.q_net.features_extractor.net[3]
@@ -397,7 +408,7 @@ def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
     rng = np.random.default_rng(0)
     for _ in range(6):
         o, n = rng.normal(size=4).astype(np.float32), rng.normal(size=4).astype(np.float32)
-        model.observe(o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
+        observe(model, o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
         assert model.q_net.training is False and model.policy.training is False
     assert model.learning_steps == 3  # trained at steps 4, 5, 6
     # the forward pass with gradients (the fitted Q(s, a)) runs with dropout on ...
@@ -421,7 +432,7 @@ def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
 )
 def test_truncation_stored_with_timeout_and_bootstrapped(truncated, terminated, stored_timeout, sampled_done):
     model = learner(n_steps=3, gamma=0.9, learning_starts=10**6)
-    model.observe(np.array([1.0, 2.0]), 1, 0.5, np.array([3.0, 4.0]), truncated=truncated, terminated=terminated)
+    observe(model, np.array([1.0, 2.0]), 1, 0.5, np.array([3.0, 4.0]), truncated=truncated, terminated=terminated)
     buf = model.replay_buffer
     assert buf.dones[0, 0] == 1
     assert buf.timeouts[0, 0] == stored_timeout
@@ -446,7 +457,7 @@ def test_epsilon_control_steps_default():
     for k in range(1001):
         if k in expected:
             assert model.exploration_rate == pytest.approx(expected[k], rel=1e-12), k
-        model.observe(z, 0, 0.0, z, truncated=False)
+        observe(model, z, 0, 0.0, z, truncated=False)
 
 
 def test_epsilon_learning_steps_unit_advances_only_with_training():
@@ -456,7 +467,7 @@ def test_epsilon_learning_steps_unit_advances_only_with_training():
     z = np.zeros(2, dtype=np.float32)
     trains = 0
     for k in range(1, 14):
-        model.observe(z, 0, 0.0, z, truncated=False)
+        observe(model, z, 0, 0.0, z, truncated=False)
         trains += k % 4 == 0
         assert model.learning_steps == trains
         if k % 4 != 0:  # control steps between learning steps: t = learning steps done
@@ -474,7 +485,7 @@ def test_epsilon_learning_steps_unit_is_current_right_after_a_learning_step():
     )
     z = np.zeros(2, dtype=np.float32)
     for _ in range(4):
-        model.observe(z, 0, 0.0, z, truncated=False)
+        observe(model, z, 0, 0.0, z, truncated=False)
     assert model.learning_steps == 1
     assert model.exploration_rate == pytest.approx(0.995)
 
@@ -483,13 +494,13 @@ def test_epsilon_episodes_unit():
     model = learner(learning_starts=2, train_freq=1, batch_size=2, n_steps=1, exploration=ExplorationConfig(unit="episodes"))
     z = np.zeros(2, dtype=np.float32)
     for _ in range(5):
-        model.observe(z, 0, 0.0, z, truncated=False)
+        observe(model, z, 0, 0.0, z, truncated=False)
     assert model.learning_steps == 4 and model.exploration_rate == 1.0  # steps and training do not count
     model.on_episode_end()
     assert model.exploration_rate == pytest.approx(0.995)
     model.on_episode_end()
     assert model.exploration_rate == pytest.approx(0.990025)
-    model.observe(z, 0, 0.0, z, truncated=False)
+    observe(model, z, 0, 0.0, z, truncated=False)
     assert model.exploration_rate == pytest.approx(0.990025)
 
 
@@ -499,13 +510,13 @@ def test_beta_rises_linearly_over_learning_steps():
     assert model.beta == pytest.approx(0.4)
     expected_used = [0.4, 0.46, 0.52, 0.58, 0.64, 0.70, 0.76, 0.82, 0.88, 0.94, 1.0, 1.0]
     for k in range(1, 13):
-        model.observe(z, 0, 0.0, z, truncated=False)
+        observe(model, z, 0, 0.0, z, truncated=False)
         assert model.learning_steps == k
         assert model.stats["per_beta"] == pytest.approx(expected_used[k - 1])  # beta of that learning step
     assert model.beta == 1.0
     model5 = learner(learning_starts=1, train_freq=1, batch_size=2, n_steps=1, beta_anneal_steps=10)
     for _ in range(5):
-        model5.observe(z, 0, 0.0, z, truncated=False)
+        observe(model5, z, 0, 0.0, z, truncated=False)
     assert model5.beta == pytest.approx(0.7)
 
 
@@ -528,7 +539,7 @@ def test_target_network_hard_update_every_interval_of_control_steps():
     rng = np.random.default_rng(5)
     for c in range(1, 13):
         o, n = rng.normal(size=2).astype(np.float32), rng.normal(size=2).astype(np.float32)
-        model.observe(o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
+        observe(model, o, int(rng.integers(2)), float(rng.normal()), n, truncated=False)
         online_after[c] = params(model.q_net)
         assert not same(online_after[c], online_after[c - 1])  # training changed the online net
         target = params(model.q_net_target)
@@ -540,7 +551,7 @@ def test_target_network_hard_update_every_interval_of_control_steps():
     # with no training at step 5 (train_freq 2), the target equals the online net right after call 5
     model = learner(target_update_interval=5, learning_starts=1, train_freq=2, batch_size=4, n_steps=1, learning_rate=0.1)
     for c in range(1, 6):
-        model.observe(rng.normal(size=2).astype(np.float32), 1, 1.0, rng.normal(size=2).astype(np.float32), truncated=False)
+        observe(model, rng.normal(size=2).astype(np.float32), 1, 1.0, rng.normal(size=2).astype(np.float32), truncated=False)
         if c == 4:
             assert not same(params(model.q_net_target), params(model.q_net))
     assert same(params(model.q_net_target), params(model.q_net))
@@ -561,11 +572,11 @@ def test_learner_solves_contextual_bandit():
     for _ in range(1500):
         s = int(rng.integers(2))
         obs = one_hot(s, 2)
-        a = model.act(obs)
+        a = act(model, obs)
         r = 1.0 if a == 1 - s else 0.0
-        model.observe(obs, a, r, obs, truncated=False, terminated=True)
-    assert model.act(one_hot(0, 2), deterministic=True) == 1
-    assert model.act(one_hot(1, 2), deterministic=True) == 0
+        observe(model, obs, a, r, obs, truncated=False, terminated=True)
+    assert act(model, one_hot(0, 2), deterministic=True) == 1
+    assert act(model, one_hot(1, 2), deterministic=True) == 0
     q = model.q_values(np.stack([one_hot(0, 2), one_hot(1, 2)]))
     # loose: 1500 steps with dropout 0.4 in the fitting pass do not fully converge
     np.testing.assert_allclose([q[0, 1], q[0, 0], q[1, 0], q[1, 1]], [1.0, 0.0, 1.0, 0.0], atol=0.3)
@@ -583,18 +594,18 @@ def test_learner_with_n_step_returns_takes_the_delayed_reward_path():
     s = int(rng.integers(4))
     for _ in range(2000):
         obs = one_hot(s, 4)
-        a = model.act(obs)
+        a = act(model, obs)
         if a == 0:
-            model.observe(obs, a, 0.1, obs, truncated=False, terminated=True)
+            observe(model, obs, a, 0.1, obs, truncated=False, terminated=True)
             s = int(rng.integers(4))
         elif s == 3:
-            model.observe(obs, a, 1.0, obs, truncated=False, terminated=True)
+            observe(model, obs, a, 1.0, obs, truncated=False, terminated=True)
             s = int(rng.integers(4))
         else:
-            model.observe(obs, a, 0.0, one_hot(s + 1, 4), truncated=False)
+            observe(model, obs, a, 0.0, one_hot(s + 1, 4), truncated=False)
             s += 1
     assert model.replay_buffer.n_steps == 3
-    assert [model.act(one_hot(k, 4), deterministic=True) for k in range(4)] == [1, 1, 1, 1]
+    assert [act(model, one_hot(k, 4), deterministic=True) for k in range(4)] == [1, 1, 1, 1]
     q = model.q_values(np.eye(4, dtype=np.float32))
     # values are loose (off-policy n-step returns under exploration underestimate the far states)
     assert q[3, 1] == pytest.approx(1.0, abs=0.25)
@@ -763,7 +774,7 @@ def test_shared_buffer_rows_windows_weights_and_priorities():
 
 
 def test_shared_buffer_survives_save_and_load_replay_buffer(tmp_path):
-    # The parameter-sharing runner resumes with model.load_replay_buffer(...) (runner/train.py),
+    # The parameter-sharing runner resumes with model.load_replay_buffer(...) (runner/shared.py),
     # which must accept the SharedPrioritizedBuffer it saved.
     vec = DummyVecEnv([lambda: SpacesOnlyEnv(box(2), DISCRETE2)] * 3)
     model = PrioritizedDQN("MlpPolicy", vec, learner=LearnerConfig(buffer_size=30, n_steps=3), shared_buffer=True, seed=0)
@@ -794,14 +805,14 @@ def test_batched_greedy_matches_each_learner_and_its_random_stream():
         q = batched.q_values(obs)
         for a, m in learners.items():
             np.testing.assert_allclose(q[a], m.q_values(obs[a][None])[0], rtol=1e-5, atol=1e-6)
-        assert batched.act(obs) == {a: m.act(obs[a], deterministic=True) for a, m in learners.items()}
-    # epsilon-greedy: same draws in the same order as acting agent by agent
+        assert batched.act(obs) == {a: act(m, obs[a], deterministic=True) for a, m in learners.items()}
+    # epsilon-greedy: same draws in the same order as each learner's own predict, agent by agent
     for m, eps in zip(learners.values(), (0.0, 0.3, 0.6, 0.9, 1.0)):
         m.exploration_rate = eps
     obs = {a: rng.random(d, dtype=np.float32) for a, d in zip(learners, dims)}
     states = [m.action_space.np_random.bit_generator.state for m in learners.values()]
     np.random.seed(11)
-    one_by_one = [{a: m.act(obs[a]) for a, m in learners.items()} for _ in range(50)]
+    one_by_one = [{a: act(m, obs[a]) for a, m in learners.items()} for _ in range(50)]
     for m, state in zip(learners.values(), states):
         m.action_space.np_random.bit_generator.state = state
     np.random.seed(11)

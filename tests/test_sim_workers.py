@@ -11,8 +11,7 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner.checkpoint import latest_checkpoint
 from sb3_tsc.runner.config import load_config
-from sb3_tsc.runner.monitor import EpisodeMonitor
-from sb3_tsc.runner.train import _scaled, make_training_env, train
+from sb3_tsc.runner import EnvFactory, train
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROL_STEPS = 10  # 50 s after the 300 s warm-up
@@ -62,8 +61,7 @@ def test_schedules_count_transitions_as_with_one_worker(two_worker_run, one_work
 
     # 2 episodes x 10 control steps = 20 transitions per agent; learning at t = 6, 9, 12, 15, 18
     assert all(b.n_envs == 2 and [s.size() for s in b.buffers] == [CONTROL_STEPS, CONTROL_STEPS] for b in buffers.values())
-    base, scheme_env = make_training_env(small_config(), tmp_path, "train")
-    spaces = {a: (scheme_env.observation_space(a), scheme_env.action_space(a)) for a in base.possible_agents}
+    spaces = EnvFactory().training(small_config(), tmp_path).spaces()
     learners = load_learners(latest_checkpoint(run), spaces, load_buffers=False)
     assert {m.num_timesteps for m in learners.values()} == {20}
     assert {m.learning_steps for m in learners.values()} == {5}
@@ -79,10 +77,8 @@ def test_a_stream_replays_exactly_in_a_fresh_env(two_worker_run, tmp_path, strea
     """Driving a fresh env of that episode with the stored actions gives the stored observations
     and rewards: every transition sits in its own worker's stream, beside the action taken on it."""
     _run, _summaries, buffers = two_worker_run
-    config = small_config()
-    base, scheme_env = make_training_env(config, tmp_path, config.train_demand)
-    monitor = EpisodeMonitor(scheme_env, config.seed, first_episode=stream)
-    env = _scaled(monitor, config)
+    stack = EnvFactory().training(small_config(), tmp_path, first_episode=stream)
+    base, env = stack.base, stack.top
     obs, _ = env.reset()
     try:
         for t in range(CONTROL_STEPS):

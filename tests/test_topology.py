@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from sb3_tsc.env.topology import check_sumo_xml, read_traffic_lights
+from sb3_tsc.env.topology import read_traffic_lights
 from sb3_tsc.errors import ScenarioError
 from sb3_tsc.scenario import GridSpec, build_grid
-from sb3_tsc.sumo_tools import run_tool
+from sb3_tsc.sumo_tools import check_sumo_xml, run_tool
 
 CORNERS = {"X11", "X14", "X41", "X44"}
 BORDER = {"X12", "X13", "X21", "X31", "X24", "X34", "X42", "X43"}

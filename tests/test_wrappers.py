@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.test import parallel_api_test
 
 from sb3_tsc.errors import ConfigError
-from wrappers import SharedObservations, SharedRewards, apply_scheme, weighted_reward
+from sb3_tsc.wrappers import SharedObservations, SharedRewards, apply_scheme, weighted_reward
 
 F32 = np.float32
 

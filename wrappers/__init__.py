@@ -7,6 +7,9 @@
 
 The wrappers need only the wrapped env's ``neighbours`` mapping (agent -> ordered neighbour
 list), so they compose with each other, with SuperSuit and with any ParallelEnv that has one.
+
+The folder ``wrappers/`` is installed as the subpackage ``sb3_tsc.wrappers`` (see
+``pyproject.toml``), so it cannot clash with another top-level package called ``wrappers``.
 """
 
 from __future__ import annotations
@@ -14,13 +17,11 @@ from __future__ import annotations
 from pettingzoo import ParallelEnv
 
 from sb3_tsc.errors import ConfigError
-from wrappers.idql import LocalScheme
-from wrappers.s2r2l import SharedRewards, weighted_reward
-from wrappers.s2rl import SharedObservations
-from wrappers.scaling import ScaledRewards
+from sb3_tsc.wrappers.idql import LocalScheme
+from sb3_tsc.wrappers.s2r2l import DEFAULT_SELF_WEIGHT, SharedRewards, weighted_reward
+from sb3_tsc.wrappers.s2rl import SharedObservations
 
 SCHEMES = ("idql", "s2rl", "s2r2l")
-DEFAULT_SELF_WEIGHT = 2.0
 
 
 def apply_scheme(env: ParallelEnv, scheme: str, self_weight: float = DEFAULT_SELF_WEIGHT) -> ParallelEnv:
@@ -44,4 +45,4 @@ def apply_scheme(env: ParallelEnv, scheme: str, self_weight: float = DEFAULT_SEL
     raise ConfigError(f"unknown scheme '{scheme}'; choose one of {', '.join(SCHEMES)}")
 
 
-__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "SharedObservations", "SharedRewards", "weighted_reward", "ScaledRewards"]
+__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "SharedObservations", "SharedRewards", "weighted_reward"]

@@ -6,7 +6,10 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from sb3_tsc.errors import ConfigError
-from wrappers.s2rl import neighbour_map
+from sb3_tsc.wrappers.s2rl import neighbour_map
+
+DEFAULT_SELF_WEIGHT = 2.0
+"""The thesis's weight n of an agent's own reward."""
 
 
 def weighted_reward(own: float, neighbours: list[float], self_weight: float) -> float:
@@ -36,7 +39,7 @@ class SharedRewards(BaseParallelWrapper):
 
     scheme = "s2r2l"
 
-    def __init__(self, env: ParallelEnv, self_weight: float = 2.0) -> None:
+    def __init__(self, env: ParallelEnv, self_weight: float = DEFAULT_SELF_WEIGHT) -> None:
         super().__init__(env)
         if not self_weight >= 0:
             raise ConfigError(f"self_weight={self_weight} is invalid; give a non-negative weight (thesis: 2)")

@@ -32,7 +32,22 @@ from sb3_tsc.env.measurement import NetworkProbe, Snapshot
 from sb3_tsc.env.signals import StageTimer, transition_states
 from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
+from sb3_tsc.env.turns import TurnCounter
+from sb3_tsc.env.zones import ZoneWaiting
 from sb3_tsc.errors import ConfigError, EpisodeError
+
+
+def check_arguments(scenario: Any, config: EnvConfig, warmup_controller: Any, render_mode: str | None) -> None:
+    """One-line errors for an env that could not run as asked."""
+    if scenario is None:
+        raise ConfigError("no scenario given; pass a GridScenario or FileScenario from sb3_tsc.scenario")
+    if warmup_controller is None and config.warmup_s > 0:
+        raise ConfigError(
+            f"warmup_s={config.warmup_s:g} needs a warmup_controller; pass one (e.g. "
+            "sb3_tsc.controllers.MaxPressure()), set warmup_s=0, or build the env with sb3_tsc.runner.make_env"
+        )
+    if render_mode not in (None, "human"):
+        raise ConfigError(f"render_mode '{render_mode}' is not supported; use None or 'human' (sumo-gui)")
 
 
 class TrafficSignalEnv(ParallelEnv):
@@ -41,14 +56,15 @@ class TrafficSignalEnv(ParallelEnv):
     Parameters
     ----------
     scenario:
-        Where the SUMO inputs come from: a ``GridScenario`` (default: the thesis grid on the test
-        demand) or a ``FileScenario``.
+        Where the SUMO inputs come from: anything with ``materialise(folder, episode_s)`` returning
+        the SUMO input files, such as a ``GridScenario`` or a ``FileScenario``.
     config:
         Episode, timing and SUMO settings.
     work_dir:
         Folder for generated inputs and SUMO's trip output; a temporary folder by default.
     warmup_controller:
-        Controller run during the warm-up; default Max Pressure.
+        Controller run during the warm-up (``reset(env)``, ``act(env)``); needed when
+        ``config.warmup_s > 0``. :func:`sb3_tsc.runner.make_env` supplies Max Pressure.
     render_mode:
         ``"human"`` shows the run in ``sumo-gui``.
     tripinfo:
@@ -59,7 +75,7 @@ class TrafficSignalEnv(ParallelEnv):
 
     def __init__(
         self,
-        scenario: Any = None,
+        scenario: Any,
         config: EnvConfig | None = None,
         work_dir: str | Path | None = None,
         warmup_controller: Any = None,
@@ -67,12 +83,9 @@ class TrafficSignalEnv(ParallelEnv):
         tripinfo: bool = True,
     ) -> None:
         super().__init__()
-        from sb3_tsc.scenario import GridScenario
-
         self.config = config or EnvConfig()
-        self.scenario = scenario if scenario is not None else GridScenario()
-        if render_mode not in (None, "human"):
-            raise ConfigError(f"render_mode '{render_mode}' is not supported; use None or 'human' (sumo-gui)")
+        check_arguments(scenario, self.config, warmup_controller, render_mode)
+        self.scenario = scenario
         self.render_mode = render_mode
         gui = self.config.gui or render_mode == "human"
         self._tmp = None
@@ -88,8 +101,29 @@ class TrafficSignalEnv(ParallelEnv):
         self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
         self.sim = Simulation("traci" if gui else self.config.backend, gui=gui)
         self.tripinfo_file = self.work_dir / "tripinfo.xml.gz" if tripinfo else None  # SUMO compresses .gz itself
+        self._index_sensors()
+        self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
+        """Edges that enter a controlled light (their turning proportions are measured)."""
+        self._transitions = {
+            a: {
+                (i, j): transition_states(s.stages[i], s.stages[j])
+                for i in range(s.n_stages)
+                for j in range(s.n_stages)
+                if i != j
+            }
+            for a, s in self.lights.items()
+        }
+        self.warmup_controller = warmup_controller
+        self._rng = np.random.default_rng(self.config.seed)
+        self._episode_seed: int | None = None
+        self.timers: dict[str, StageTimer] = {}
+        self.snapshot: Snapshot | None = None
+        self.step_metrics: dict[str, float] = {}
+        self.edge_queues: dict[str, float] = {}
+        self._finished = False
 
-        # sensed lanes: every lane entering or leaving a light
+    def _index_sensors(self) -> None:
+        """The probe over every lane entering or leaving a light, and index arrays into its readings."""
         lanes: list[str] = []
         lengths: dict[str, float] = {}
         for spec in self.lights.values():
@@ -106,39 +140,9 @@ class TrafficSignalEnv(ParallelEnv):
             for s in self.lights.values()
             for e in (*s.incoming_edges, *s.outgoing_edges)
         }
-        self._lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
-        self._movements = {m for s in self.lights.values() for m in s.movements}
-        self._movements_from: dict[str, list[str]] = {}
-        for l, m in sorted(self._movements):
-            self._movements_from.setdefault(l, []).append(m)
-        self._turn_shares: dict[str, dict[str, float]] = {}
-        self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
-        """Edges that enter a controlled light (their turning proportions are measured)."""
-        self._transitions = {
-            a: {
-                (i, j): transition_states(s.stages[i], s.stages[j])
-                for i in range(s.n_stages)
-                for j in range(s.n_stages)
-                if i != j
-            }
-            for a, s in self.lights.items()
-        }
-        if warmup_controller is None:
-            from sb3_tsc.controllers.max_pressure import MaxPressure
-
-            warmup_controller = MaxPressure()
-        self.warmup_controller = warmup_controller
-        self._rng = np.random.default_rng(self.config.seed)
-        self._episode_seed: int | None = None
-        self.timers: dict[str, StageTimer] = {}
-        self.snapshot: Snapshot | None = None
-        self.step_metrics: dict[str, float] = {}
-        self.edge_queues: dict[str, float] = {}
-        self._turn_counts: dict[tuple[str, str], float] = {}
-        self._last_edge: dict[str, str] = {}
-        self._zone_entry: dict[str, tuple[str, float]] = {}
-        self._zone_wait: dict[str, float] = {}
-        self._finished = False
+        self.zones = ZoneWaiting(self._agent_lane_idx)
+        lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
+        self.turns = TurnCounter(lanes, lane_edge, {m for s in self.lights.values() for m in s.movements})
 
     # -- spaces -----------------------------------------------------------------------------------
     @functools.lru_cache(maxsize=None)
@@ -171,19 +175,18 @@ class TrafficSignalEnv(ParallelEnv):
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self._episode_seed = int(self._rng.integers(0, 2**31 - 1))
-        api = self.sim.start(self._sumo_args(self._episode_seed))
+        api = self.sim.start(self.sumo_command_args(self._episode_seed))
         self.probe.attach(api)
         self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
         for a, s in self.lights.items():
             api.trafficlight.setRedYellowGreenState(a, s.stages[0])
-        self._turn_counts = {m: 1.0 for m in self._movements}  # uniform prior until vehicles are seen
-        self._last_edge = {}
-        self._zone_entry = {}
-        self._zone_wait = {a: 0.0 for a in self.possible_agents}
+        self.turns.reset()
+        self.zones.reset()
         self._finished = False
         self.agents = list(self.possible_agents)
         self._read()
-        self.warmup_controller.reset(self)
+        if self.warmup_controller is not None:
+            self.warmup_controller.reset(self)
         while self.time_s + 1e-9 < self.config.warmup_s:
             self._advance(self.warmup_controller.act(self))
             self._read()
@@ -196,9 +199,9 @@ class TrafficSignalEnv(ParallelEnv):
             raise EpisodeError("the episode has ended (or never started); call reset() before step()")
         requests = self._check_actions(actions)
         self._advance(requests)
-        previous = dict(self._zone_wait)
+        previous = dict(self.zones.wait_s)
         self._read()
-        rewards = {a: float(previous[a] - self._zone_wait[a]) for a in self.agents}
+        rewards = {a: float(previous[a] - self.zones.wait_s[a]) for a in self.agents}
         obs = {a: self._observe(a) for a in self.agents}
         infos = {a: self._info(a, rewards[a]) for a in self.agents}
         done = self.time_s + 1e-9 >= self.config.episode_s
@@ -220,7 +223,8 @@ class TrafficSignalEnv(ParallelEnv):
         return None
 
     # -- helpers ----------------------------------------------------------------------------------
-    def _sumo_args(self, seed: int) -> list[str]:
+    def sumo_command_args(self, seed: int) -> list[str]:
+        """SUMO's command line (without the binary) for an episode with SUMO seed ``seed``."""
         c = self.config
         args = self.inputs.command_args() + [
             "--seed", str(seed),
@@ -287,56 +291,11 @@ class TrafficSignalEnv(ParallelEnv):
     def _read(self) -> None:
         snap = self.probe.read()
         self.snapshot = snap
-        acc = snap.accumulated_wait_s
-        lanes = self.probe.lanes
-
-        # waiting accumulated inside each agent's zone, and the per-intersection metrics
-        entry: dict[str, tuple[str, float]] = {}
-        old_entry = self._zone_entry
-        metrics: dict[str, float] = {}
-        total_queue = 0.0
-        for agent, idx in self._agent_lane_idx.items():
-            zone_wait = 0.0
-            delays = []
-            for k in idx:
-                for v in snap.lane_ids[k]:
-                    w = acc.get(v, 0.0)
-                    seen = old_entry.get(v)
-                    base = seen[1] if seen is not None and seen[0] == agent else w
-                    entry[v] = (agent, base)
-                    zone_wait += w - base
-                    delays.append(w)
-            self._zone_wait[agent] = zone_wait
-            queue = float(snap.lane_halting[idx].sum())
-            total_queue += queue
-            metrics[f"{agent}_delay_s"] = float(np.mean(delays)) if delays else float("nan")
-            metrics[f"{agent}_queue_veh"] = queue
-        self._zone_entry = entry
-
+        metrics, total_queue = self.zones.update(snap.lane_ids, snap.lane_halting, snap.accumulated_wait_s)
         # edge queues and measured turning movements (for Max Pressure)
         self.edge_queues = {e: float(snap.lane_halting[ix].sum()) for e, ix in self._edge_lane_idx.items()}
-        last = self._last_edge
-        current: dict[str, str] = {}
-        counts = self._turn_counts
-        movements = self._movements
-        for k, lane in enumerate(lanes):
-            edge = self._lane_edge[lane]
-            for v in snap.lane_ids[k]:
-                current[v] = edge
-                prev = last.get(v)
-                if prev is not None and prev != edge and (prev, edge) in movements:
-                    counts[(prev, edge)] += 1.0
-        # vehicles on a junction's internal lanes keep their last sensed edge
-        for v, edge in last.items():
-            if v not in current and v in acc:
-                current[v] = edge
-        self._last_edge = current
-        shares: dict[str, dict[str, float]] = {}
-        for edge, outs in self._movements_from.items():
-            total = sum(counts[(edge, m)] for m in outs)
-            shares[edge] = {m: counts[(edge, m)] / total for m in outs}
-        self._turn_shares = shares
-
+        self.turns.update(snap.lane_ids, snap.accumulated_wait_s)
+        acc = snap.accumulated_wait_s
         n_net = len(acc)
         arrived = snap.inserted - snap.running
         dropped = snap.loaded - snap.inserted - snap.waiting_to_enter
@@ -359,7 +318,7 @@ class TrafficSignalEnv(ParallelEnv):
 
     def turn_proportions(self, edge: str) -> dict[str, float]:
         """Measured share of vehicles leaving ``edge`` towards each downstream edge (this step)."""
-        return self._turn_shares.get(edge, {})
+        return self.turns.shares.get(edge, {})
 
     def _observe(self, agent: str) -> np.ndarray:
         snap = self.snapshot
@@ -378,7 +337,7 @@ class TrafficSignalEnv(ParallelEnv):
         timer = self.timers[agent]
         return {
             "local_reward": reward,
-            "zone_waiting_s": self._zone_wait[agent],
+            "zone_waiting_s": self.zones.wait_s[agent],
             "queue_veh": self.step_metrics.get(f"{agent}_queue_veh", 0.0),
             "stage": timer.stage,
             "elapsed_s": timer.elapsed_s,

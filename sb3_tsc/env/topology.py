@@ -11,13 +11,13 @@ inner agent sees north, east, south, west.
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 import xml.sax
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from sb3_tsc.env.signals import GREEN
 from sb3_tsc.errors import ScenarioError
+from sb3_tsc.sumo_tools import check_sumo_xml
 
 
 @dataclass
@@ -51,24 +51,6 @@ class TrafficLightSpec:
         return [m for m in self.movements if any(state[k] in GREEN for k in self.movement_links[m])]
 
 
-def check_sumo_xml(path: Path, root_tags: tuple[str, ...], what: str) -> None:
-    """Fail with a one-line message unless ``path`` exists and is SUMO XML of the given kind."""
-    if not path.is_file():
-        raise ScenarioError(f"{what} '{path}' does not exist; check the path")
-    try:
-        for _event, elem in ET.iterparse(path, events=("start",)):
-            tag = elem.tag
-            break
-        else:
-            raise ET.ParseError("empty document")
-    except ET.ParseError as exc:
-        raise ScenarioError(f"{what} '{path}' is not SUMO XML ({exc}); give a file written by SUMO's tools") from None
-    if tag not in root_tags:
-        raise ScenarioError(
-            f"{what} '{path}' has root element <{tag}>, expected <{'> or <'.join(root_tags)}>; give a SUMO {what}"
-        )
-
-
 def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> dict[str, TrafficLightSpec]:
     """Read every traffic light of a SUMO network.
 
@@ -94,59 +76,66 @@ def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> 
     if not lights:
         raise ScenarioError(f"network '{net_file}' has no traffic lights; give a network with at least one signalised junction")
 
-    specs: dict[str, TrafficLightSpec] = {}
-    for tls in sorted(lights, key=lambda t: t.getID()):
-        programs = tls.getPrograms()
-        if program_id is not None and program_id not in programs:
-            raise ScenarioError(f"traffic light '{tls.getID()}' has no program '{program_id}'; choose one of {sorted(programs)}")
-        program = programs[program_id] if program_id is not None else next(iter(programs.values()))
-        stages: list[str] = []
-        for phase in program.getPhases():
-            state = phase.state
-            if any(ch in GREEN for ch in state) and not any(ch in "yY" for ch in state) and state not in stages:
-                stages.append(state)
-        if not stages:
-            raise ScenarioError(f"traffic light '{tls.getID()}' has no green phase; its program cannot be controlled")
-
-        incoming: list[str] = []
-        lengths: dict[str, float] = {}
-        movement_links: dict[tuple[str, str], list[int]] = {}
-        edge_lanes: dict[str, list[str]] = {}
-        in_edges: list[str] = []
-        out_edges: list[str] = []
-        junction_xy = None
-        for in_lane, out_lane, link in sorted(tls.getConnections(), key=lambda c: c[2]):
-            lane_id = in_lane.getID()
-            if lane_id not in incoming:
-                incoming.append(lane_id)
-            ein, eout = in_lane.getEdge(), out_lane.getEdge()
-            for edge, bucket in ((ein, in_edges), (eout, out_edges)):
-                if edge.getID() not in bucket:
-                    bucket.append(edge.getID())
-                    edge_lanes[edge.getID()] = [lane.getID() for lane in edge.getLanes()]
-                for lane in edge.getLanes():
-                    lengths.setdefault(lane.getID(), lane.getLength())
-            movement_links.setdefault((ein.getID(), eout.getID()), []).append(link)
-            if junction_xy is None:
-                junction_xy = ein.getToNode().getCoord()
-        specs[tls.getID()] = TrafficLightSpec(
-            id=tls.getID(),
-            stages=stages,
-            incoming_lanes=incoming,
-            lane_lengths_m=lengths,
-            movements=list(movement_links),
-            movement_links=movement_links,
-            incoming_edges=in_edges,
-            outgoing_edges=out_edges,
-            edge_lanes=edge_lanes,
-            position=(float(junction_xy[0]), float(junction_xy[1])) if junction_xy else (0.0, 0.0),
-        )
-        bad = [len(s) for s in stages if len(s) <= max(max(v) for v in movement_links.values())]
-        if bad:
-            raise ScenarioError(f"traffic light '{tls.getID()}' has a phase shorter than its link count; the network is inconsistent")
-
+    specs = {tls.getID(): _light_spec(tls, program_id) for tls in sorted(lights, key=lambda t: t.getID())}
     _link_neighbours(specs)
     return specs
+
+
+def _stages(tls, program_id: str | None) -> list[str]:
+    """The distinct green phases of the light's program, in program order."""
+    programs = tls.getPrograms()
+    if program_id is not None and program_id not in programs:
+        raise ScenarioError(f"traffic light '{tls.getID()}' has no program '{program_id}'; choose one of {sorted(programs)}")
+    program = programs[program_id] if program_id is not None else next(iter(programs.values()))
+    stages: list[str] = []
+    for phase in program.getPhases():
+        state = phase.state
+        if any(ch in GREEN for ch in state) and not any(ch in "yY" for ch in state) and state not in stages:
+            stages.append(state)
+    if not stages:
+        raise ScenarioError(f"traffic light '{tls.getID()}' has no green phase; its program cannot be controlled")
+    return stages
+
+
+def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
+    """One light's stages, lanes, movements and position (neighbours are linked afterwards)."""
+    stages = _stages(tls, program_id)
+    incoming: list[str] = []
+    lengths: dict[str, float] = {}
+    movement_links: dict[tuple[str, str], list[int]] = {}
+    edge_lanes: dict[str, list[str]] = {}
+    in_edges: list[str] = []
+    out_edges: list[str] = []
+    junction_xy = None
+    for in_lane, out_lane, link in sorted(tls.getConnections(), key=lambda c: c[2]):
+        lane_id = in_lane.getID()
+        if lane_id not in incoming:
+            incoming.append(lane_id)
+        ein, eout = in_lane.getEdge(), out_lane.getEdge()
+        for edge, bucket in ((ein, in_edges), (eout, out_edges)):
+            if edge.getID() not in bucket:
+                bucket.append(edge.getID())
+                edge_lanes[edge.getID()] = [lane.getID() for lane in edge.getLanes()]
+            for lane in edge.getLanes():
+                lengths.setdefault(lane.getID(), lane.getLength())
+        movement_links.setdefault((ein.getID(), eout.getID()), []).append(link)
+        if junction_xy is None:
+            junction_xy = ein.getToNode().getCoord()
+    bad = [len(s) for s in stages if len(s) <= max(max(v) for v in movement_links.values())]
+    if bad:
+        raise ScenarioError(f"traffic light '{tls.getID()}' has a phase shorter than its link count; the network is inconsistent")
+    return TrafficLightSpec(
+        id=tls.getID(),
+        stages=stages,
+        incoming_lanes=incoming,
+        lane_lengths_m=lengths,
+        movements=list(movement_links),
+        movement_links=movement_links,
+        incoming_edges=in_edges,
+        outgoing_edges=out_edges,
+        edge_lanes=edge_lanes,
+        position=(float(junction_xy[0]), float(junction_xy[1])) if junction_xy else (0.0, 0.0),
+    )
 
 
 def _link_neighbours(specs: dict[str, TrafficLightSpec]) -> None:

@@ -1,20 +1,35 @@
-"""Learners: SB3 DQN subclassed for n-step Double DQN with prioritized replay (thesis Algorithm 7)."""
+"""Learners: SB3 DQN subclassed for n-step Double DQN with prioritized replay (thesis Algorithm 7).
 
-from sb3_tsc.learners.buffers import PrioritizedNStepReplayBuffer, SharedPrioritizedBuffer, SumTree
-from sb3_tsc.learners.config import ExplorationConfig, LearnerConfig, PERConfig
-from sb3_tsc.learners.dqn import PrioritizedDQN, SpacesOnlyEnv, make_learner
-from sb3_tsc.learners.policies import DropoutMlpExtractor, thesis_policy_kwargs
+Names are loaded on first use, so that reading a configuration (:mod:`sb3_tsc.learners.config`)
+does not import torch and Stable-Baselines3.
+"""
 
-__all__ = [
-    "SumTree",
-    "PrioritizedNStepReplayBuffer",
-    "SharedPrioritizedBuffer",
-    "ExplorationConfig",
-    "LearnerConfig",
-    "PERConfig",
-    "PrioritizedDQN",
-    "SpacesOnlyEnv",
-    "make_learner",
-    "DropoutMlpExtractor",
-    "thesis_policy_kwargs",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_WHERE = {
+    "epsilon_greedy": "acting",
+    "SharedGreedy": "acting",
+    "BatchedGreedy": "batched",
+    "SumTree": "buffers",
+    "PrioritizedNStepReplayBuffer": "buffers",
+    "SharedPrioritizedBuffer": "buffers",
+    "ExplorationConfig": "config",
+    "LearnerConfig": "config",
+    "PERConfig": "config",
+    "PrioritizedDQN": "dqn",
+    "LockstepLearner": "lockstep",
+    "SpacesOnlyEnv": "lockstep",
+    "make_learner": "lockstep",
+    "DropoutMlpExtractor": "policies",
+    "thesis_policy_kwargs": "policies",
+}
+__all__ = list(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)

@@ -8,9 +8,9 @@ per layer in numpy. With dropout off (acting, evaluation) the Table 2 network is
 ``Linear`` and ``ReLU``, which is all this evaluates; a network with any other layer is refused.
 
 The stacked weights are a snapshot: :meth:`BatchedGreedy.sync` takes a new one when a learner
-has learned since (evaluation never changes them). :meth:`BatchedGreedy.epsilon_greedy` draws
-from numpy's global generator and the learners' action spaces in exactly the order that calling
-each learner's ``act`` in turn would, so batching changes the speed, not the random stream.
+has learned since (evaluation never changes them). :meth:`BatchedGreedy.epsilon_greedy` applies
+:func:`~sb3_tsc.learners.acting.epsilon_greedy` to each learner in turn, so batching changes the
+speed, not the random stream.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 import torch as th
+
+from sb3_tsc.learners.acting import epsilon_greedy
 
 _PASS_THROUGH = (th.nn.Flatten, th.nn.Dropout, th.nn.Identity)
 
@@ -104,10 +106,7 @@ class BatchedGreedy:
         """Each learner's epsilon-greedy action, with its own ``exploration_rate`` (see module doc)."""
         self.sync()
         best = self.act(observations)
-        actions = {}
-        for agent, learner in self.learners.items():
-            if np.random.rand() < learner.exploration_rate:
-                actions[agent] = int(learner.action_space.sample())
-            else:
-                actions[agent] = best[agent]
-        return actions
+        return {
+            agent: int(epsilon_greedy(np.array([best[agent]]), learner.exploration_rate, learner.action_space)[0])
+            for agent, learner in self.learners.items()
+        }

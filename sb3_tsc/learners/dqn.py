@@ -2,44 +2,32 @@
 
 What SB3 already does is kept: the n-step returns (``NStepReplayBuffer``), the target network
 and its hard update every ``target_update_interval`` steps, gradient clipping, saving and loading.
-The subclass changes three hooks:
+The subclass changes SB3's documented hooks only:
 
 * ``train``: Double DQN targets (the online network, with dropout off, picks the next action and
   the target network values it), an importance-weighted MSE (or Huber) loss, and priority updates
   after every gradient step;
 * ``_on_step``: epsilon follows ``max(decay ** t, final)`` with t counted in control steps,
   learning steps or episodes (see :class:`~sb3_tsc.learners.config.ExplorationConfig`);
-* ``act``: a fast single-observation epsilon-greedy action for the lockstep runner.
+* ``predict``: epsilon-greedy through :func:`~sb3_tsc.learners.acting.epsilon_greedy`.
+
+SB3's ``learn`` drives it in the shared-policy mode; :class:`~sb3_tsc.learners.lockstep.LockstepLearner`
+drives one per agent in the lockstep runner.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3 import DQN
-from stable_baselines3.common.logger import Logger
 from torch.nn import functional as F
 
+from sb3_tsc.learners.acting import epsilon_greedy
 from sb3_tsc.learners.buffers import PrioritizedNStepReplayBuffer, SharedPrioritizedBuffer
 from sb3_tsc.learners.config import LearnerConfig
 from sb3_tsc.learners.policies import thesis_policy_kwargs
-
-
-class SpacesOnlyEnv(gym.Env):
-    """Carries an agent's spaces so SB3 can build a learner; the runner steps the real env."""
-
-    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
-        self.observation_space = observation_space
-        self.action_space = action_space
-
-    def reset(self, *, seed=None, options=None):
-        raise RuntimeError("SpacesOnlyEnv is not steppable; the multi-agent runner feeds the learner")
-
-    def step(self, action):
-        raise RuntimeError("SpacesOnlyEnv is not steppable; the multi-agent runner feeds the learner")
 
 
 class PrioritizedDQN(DQN):
@@ -77,7 +65,6 @@ class PrioritizedDQN(DQN):
         self.learning_steps = 0
         self.episodes_done = 0
         self.stats: dict[str, float] = {}
-        self.step_hook = None
         self.per_rng = np.random.default_rng(seed)
         per = learner.per
         buffer_kwargs: dict[str, Any] = {}
@@ -129,12 +116,9 @@ class PrioritizedDQN(DQN):
     def _on_step(self) -> None:
         super()._on_step()  # counts the step, syncs the target network on SB3's schedule
         self.exploration_rate = self.learner_config.exploration.epsilon(self.schedule_clock())
-        hook = getattr(self, "step_hook", None)
-        if hook is not None:  # set by the shared-learner runner: the control step is complete here
-            hook()
 
     def on_episode_end(self) -> None:
-        """Advance the episode count (the clock of ``unit='episodes'``)."""
+        """Advance the episode count (the clock of ``unit='episodes'``); its driver calls it."""
         self.episodes_done += 1
         self.exploration_rate = self.learner_config.exploration.epsilon(self.schedule_clock())
 
@@ -147,9 +131,6 @@ class PrioritizedDQN(DQN):
             self.replay_buffer = buffer
             return
         super().load_replay_buffer(path, truncate_last_traj)
-
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "step_hook"]
 
     # -- acting -----------------------------------------------------------------------------------
     def q_values(self, observations: np.ndarray) -> np.ndarray:
@@ -168,11 +149,13 @@ class PrioritizedDQN(DQN):
             obs = th.from_numpy(np.ascontiguousarray(observations, dtype=np.float32)).to(self.device)
             return self.q_net.features_extractor(obs.reshape(-1, *self.observation_space.shape)).cpu().numpy()
 
-    def act(self, observation: np.ndarray, deterministic: bool = False) -> int:
-        """Epsilon-greedy action for one observation (greedy when ``deterministic``)."""
-        if not deterministic and np.random.rand() < self.exploration_rate:
-            return int(self.action_space.sample())
-        return int(self.q_values(observation[None])[0].argmax())
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
+        """SB3's ``predict``: greedy, or epsilon-greedy unless ``deterministic``."""
+        greedy, state = self.policy.predict(observation, state, episode_start, deterministic=True)
+        if deterministic:
+            return greedy, state
+        actions = np.asarray(greedy)
+        return epsilon_greedy(actions.reshape(-1), self.exploration_rate, self.action_space).reshape(actions.shape), state
 
     # -- fitting ----------------------------------------------------------------------------------
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
@@ -229,63 +212,3 @@ class PrioritizedDQN(DQN):
         }
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", self.stats["loss"])
-
-    # -- lockstep use -----------------------------------------------------------------------------
-    def use_streams(self, streams: int) -> None:
-        """Keep ``streams`` separate n-step streams in the replay buffer, one per simulation worker.
-
-        The buffer's capacity is split evenly between the streams and sampled jointly by priority
-        (:class:`SharedPrioritizedBuffer`); n-step returns never cross from one stream to another.
-        """
-        if streams == 1 or (isinstance(self.replay_buffer, SharedPrioritizedBuffer) and self.replay_buffer.n_envs == streams):
-            return
-        if not self.learner_config.per.enabled:
-            raise ValueError("several experience streams need prioritized replay (per.enabled = true)")
-        if self.replay_buffer.size() > 0:
-            raise ValueError("the replay buffer already holds transitions of another stream layout")
-        # the n-step and PER settings SB3 built the single-stream buffer with
-        self.replay_buffer = SharedPrioritizedBuffer(
-            self.buffer_size, self.observation_space, self.action_space, self.device, n_envs=streams, **self.replay_buffer_kwargs
-        )
-
-    def observe(
-        self,
-        obs: np.ndarray,
-        action: int,
-        reward: float,
-        next_obs: np.ndarray,
-        truncated: bool,
-        terminated: bool = False,
-        stream: int = 0,
-    ) -> None:
-        """Store one transition and run SB3's per-step bookkeeping and training schedule.
-
-        A truncated step (time limit) is stored as ``done`` with ``TimeLimit.truncated`` set, so
-        SB3 bootstraps it instead of treating it as terminal. ``stream`` is the simulation worker
-        the transition came from (see :meth:`use_streams`); every schedule counts transitions, so
-        K workers give the same learning per transition as one.
-        """
-        done = terminated or truncated
-        infos = [{"TimeLimit.truncated": truncated and not terminated}]
-        buffer = self.replay_buffer.buffers[stream] if isinstance(self.replay_buffer, SharedPrioritizedBuffer) else self.replay_buffer
-        buffer.add(
-            obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos
-        )
-        self.num_timesteps += 1
-        self._on_step()
-        if self.num_timesteps >= self.learning_starts and self.num_timesteps % self.train_freq.frequency == 0:
-            self.train(self.gradient_steps, self.batch_size)
-
-
-def make_learner(
-    observation_space: gym.Space,
-    action_space: gym.Space,
-    learner: LearnerConfig,
-    seed: int,
-    beta_anneal_steps: int,
-) -> PrioritizedDQN:
-    """One agent's learner, ready for :meth:`PrioritizedDQN.observe`."""
-    model = PrioritizedDQN("MlpPolicy", SpacesOnlyEnv(observation_space, action_space), learner=learner, seed=seed, beta_anneal_steps=beta_anneal_steps)
-    model.set_logger(Logger(folder=None, output_formats=[]))
-    model.policy.set_training_mode(False)
-    return model

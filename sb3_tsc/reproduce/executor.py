@@ -15,9 +15,12 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from sb3_tsc.env import EnvConfig
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.runsets import RunSpec
+from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, load_config, train
+from sb3_tsc.runner.checkpoint import latest_checkpoint
 
 FINISHED = "finished"
 
@@ -39,51 +42,40 @@ def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
     return json.loads(json.dumps(params))
 
 
+def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | EvalConfig:
+    """The typed configuration of a run of the plan (the runs' own ``params`` stay as declared)."""
+    p = run.params
+    if run.kind == "train":
+        return load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
+            scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
+        )
+    env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
+    if "max_green_s" in p:
+        env["timing"] = {"max_green_s": p["max_green_s"]}
+    if run.kind == "evaluate":
+        return checkpoint_config(root / p["checkpoint"], demand=p.get("demand", "test"), env=env, record_activations=p.get("record_activations", False))
+    if run.kind == "controller":
+        return EvalConfig(env=EnvConfig.from_dict(env), scenario=ScenarioConfig(demand=p.get("demand", "test")), controller=p["controller"])
+    raise ValueError(f"unknown run kind {run.kind!r}")
+
+
 def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     """Execute one run in this process; return its wall time. Raises on failure."""
     import torch
 
     torch.set_num_threads(1)
-    from sb3_tsc.controllers import make_controller
-    from sb3_tsc.env import EnvConfig, SignalTiming
-    from sb3_tsc.runner.checkpoint import latest_checkpoint
-    from sb3_tsc.runner.config import load_config
-    from sb3_tsc.runner.evaluate import evaluate_checkpoint, evaluate_controller
-    from sb3_tsc.runner.train import train
-    from sb3_tsc.scenario import GridScenario, schedule_by_name
-
     started = time.perf_counter()
     out = Path(root) / run.key
-    p = run.params
-    if run.kind == "train":
-        if latest_checkpoint(out) is not None:
-            train(None, out, resume=True, progress=False, echo=False)
-        else:
-            config = load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
-                scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
-            )
-            train(config, out, progress=False, echo=False)
-    elif run.kind == "evaluate":
-        evaluate_checkpoint(
-            Path(root) / p["checkpoint"],
-            out,
-            demand=p.get("demand", "test"),
-            seconds=p["seconds"],
-            max_green_s=p.get("max_green_s"),
-            seed=p["seed"],
-            progress=False,
-            overwrite=True,
-            record_activations=p.get("record_activations", False),
-        )
-    elif run.kind == "controller":
-        timing = SignalTiming(max_green_s=p.get("max_green_s", 60.0))
-        config = EnvConfig(timing=timing, episode_s=p["seconds"], seed=p["seed"])
-        scenario = GridScenario(demand=schedule_by_name(p.get("demand", "test")))
-        evaluate_controller(make_controller(p["controller"]), p["controller"], scenario, config, out, progress=False, overwrite=True)
+    if run.kind == "train" and latest_checkpoint(out) is not None:
+        train(None, out, resume=True, progress=False, echo=False)
     else:
-        raise ValueError(f"unknown run kind {run.kind!r}")
+        config = run_config(run, Path(root), Path(configs_dir))
+        if isinstance(config, TrainConfig):
+            train(config, out, progress=False, echo=False)
+        else:
+            evaluate(config, out, progress=False, overwrite=True)
     wall = time.perf_counter() - started
-    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": p, "wall_s": wall})
+    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": run.params, "wall_s": wall})
     return wall
 
 

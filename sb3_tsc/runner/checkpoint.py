@@ -53,12 +53,11 @@ def save_checkpoint(
         if save_buffers:
             (tmp / "buffers").mkdir(exist_ok=True)
             model.save_replay_buffer(tmp / "buffers" / f"{agent}.pkl")
-    # SB3 reseeds a loaded model's action space from its seed; keep where exploration had got to
+    # SB3 reseeds a loaded model's action space from its seed; keep where exploration had got to.
+    # A runner that saves after the moment to resume from passes that moment's states in runner_state.
     space_states = {agent: model.action_space.np_random.bit_generator.state for agent, model in learners.items()}
     with (tmp / "runner_state.pkl").open("wb") as f:
-        pickle.dump(
-            {**runner_state, "episodes_done": episodes_done, "random": random_states(), "action_space_rng": space_states}, f
-        )
+        pickle.dump({"random": random_states(), "action_space_rng": space_states, **runner_state, "episodes_done": episodes_done}, f)
     final = root / name
     if final.exists():
         shutil.rmtree(final)

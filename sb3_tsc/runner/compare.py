@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
-from sb3_tsc.runner.evaluate import evaluate_controller
+from sb3_tsc.runner.config import EvalConfig
+from sb3_tsc.runner.evaluation import evaluate
 
 
 def compare_controllers(
-    controllers: dict[str, Any],
-    scenario: Any,
-    config: EnvConfig,
+    config: EvalConfig,
+    controllers: list[str],
     out_dir: str | Path,
     progress: bool = True,
     overwrite: bool = False,
@@ -25,32 +25,33 @@ def compare_controllers(
 
     Parameters
     ----------
+    config:
+        Scenario, episode and seed shared by every run (same demand draw: same seed); its
+        ``controller`` is replaced by each of ``controllers``.
     controllers:
-        Name -> controller.
-    scenario, config:
-        Shared by every run (same demand draw: same seed).
+        Controller names.
     out_dir:
         Parent folder of the runs.
     """
     out = Path(out_dir)
     if (out / "comparison.md").exists() and not overwrite:
         raise ConfigError(f"'{out}' already holds a comparison; choose another --out or pass --overwrite")
+    runs = [replace(config, controller=name, label=None) for name in controllers]  # each name is checked before any run
     out.mkdir(parents=True, exist_ok=True)
     summaries = []
-    for name, controller in controllers.items():
-        summary = evaluate_controller(controller, name, scenario, config, out / name, progress, overwrite)
+    for run in runs:
+        summary = evaluate(run, out / run.controller, progress, overwrite)
         summaries.append(summary)
         if echo:
             print(
-                f"{name}: avg delay {summary['mean_avg_delay_s']:.1f} s, queue {summary['mean_queue_veh']:.1f} veh, "
+                f"{run.controller}: avg delay {summary['mean_avg_delay_s']:.1f} s, queue {summary['mean_queue_veh']:.1f} veh, "
                 f"fuel {summary['mean_fuel_ml_s']:.1f} ml/s, throughput {summary['throughput_veh_h']:.0f} veh/h, "
                 f"dropped {summary['dropped']}",
                 flush=True,
             )
-    scale = (
-        f"Scale: one episode of {config.episode_s:g} simulated s ({config.warmup_s:g} s warm-up not recorded), "
-        f"seed {config.seed}, scenario {scenario.describe().get('kind')}"
-    )
+    env = config.env
+    kind = "files" if config.scenario.uses_files else "grid"
+    scale = f"Scale: one episode of {env.episode_s:g} simulated s ({env.warmup_s:g} s warm-up not recorded), seed {env.seed}, scenario {kind}"
     md = comparison_markdown(summaries) + "\n" + scale + "\n"
     atomic_write_text(out / "comparison.md", md)
     atomic_write_text(out / "comparison.csv", comparison_csv(summaries))

@@ -1,4 +1,11 @@
-"""One configuration object per training run, read from a TOML file and saved beside the run."""
+"""Run configurations: one typed object per run, validated once, saved as the run's ``config.json``.
+
+* :class:`TrainConfig`: a training run (read from a TOML file, see ``experiments/configs/``);
+* :class:`ScenarioConfig`: which scenario a run simulates (the built-in grid or your own files);
+* :class:`EvalConfig`: one recorded evaluation episode of a controller or of trained learners.
+
+The command line takes its defaults from these classes, and ``reproduce`` builds the same objects.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +14,16 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
-from sb3_tsc.learners import LearnerConfig
+from sb3_tsc.learners.config import LearnerConfig
+from sb3_tsc.scenario import DemandSchedule, FileScenario, GridScenario, GridSpec, schedule_by_name
+from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
 
-LEARNER_MODES = ("independent", "shared")
+SHARED = "shared"
+LEARNER_MODES = ("independent", SHARED)
 
 
 @dataclass(frozen=True)
@@ -55,7 +67,7 @@ class TrainConfig:
     """
 
     scheme: str = "s2r2l"
-    self_weight: float = 2.0
+    self_weight: float = DEFAULT_SELF_WEIGHT
     learners: str = "independent"
     agent_id_feature: bool = False
     episodes: int = 50
@@ -72,8 +84,6 @@ class TrainConfig:
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
     def __post_init__(self) -> None:
-        from wrappers import SCHEMES
-
         if self.scheme not in SCHEMES:
             raise ConfigError(f"unknown scheme '{self.scheme}'; choose one of {', '.join(SCHEMES)}")
         if self.learners not in LEARNER_MODES:
@@ -103,6 +113,10 @@ class TrainConfig:
     def planned_learning_steps(self) -> int:
         return max(1, self.episodes * self.control_steps_per_episode // self.learner.train_freq)
 
+    def learner_seed(self, index: int) -> int:
+        """Seed of the ``index``-th learner (agents in the env's order; the shared learner is 0)."""
+        return int(np.random.SeedSequence([int(self.seed), 7919, index]).generate_state(1)[0] % (2**31 - 1))
+
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["env"] = self.env.to_dict()
@@ -122,15 +136,31 @@ class TrainConfig:
         )
 
     def with_overrides(self, **changes: Any) -> "TrainConfig":
-        """A copy with top-level fields or ``env``/``learner`` sub-dicts changed."""
+        """A copy with top-level fields changed (None: unchanged) and ``env``/``learner`` merged.
+
+        ``env`` and ``learner`` are (partial, possibly nested) dicts, e.g.
+        ``env={"timing": {"max_green_s": 40.0}}``.
+        """
         env_changes = changes.pop("env", None)
         learner_changes = changes.pop("learner", None)
         cfg = replace(self, **{k: v for k, v in changes.items() if v is not None})
         if env_changes:
-            cfg = replace(cfg, env=EnvConfig.from_dict({**cfg.env.to_dict(), **env_changes}))
+            cfg = replace(cfg, env=EnvConfig.from_dict(merged(cfg.env.to_dict(), env_changes)))
         if learner_changes:
-            cfg = replace(cfg, learner=LearnerConfig.from_dict({**cfg.learner.to_dict(), **learner_changes}))
+            cfg = replace(cfg, learner=LearnerConfig.from_dict(merged(cfg.learner.to_dict(), learner_changes)))
         return cfg
+
+    def grid_scenario(self, demand: str) -> GridScenario:
+        """The built-in grid of this run with the built-in schedule ``demand``."""
+        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=schedule_by_name(demand))
+
+
+def merged(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``changes`` applied; nested dicts are merged key by key, not replaced."""
+    out = dict(base)
+    for key, value in changes.items():
+        out[key] = merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
 
 def load_config(path: str | Path) -> TrainConfig:
@@ -143,3 +173,157 @@ def load_config(path: str | Path) -> TrainConfig:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file '{path}' is not valid TOML ({exc})") from None
     return TrainConfig.from_dict(data)
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Which scenario a run simulates: the built-in grid with a demand, or your own SUMO files.
+
+    Parameters
+    ----------
+    rows, cols:
+        Built-in grid size (thesis: 4 x 4).
+    demand:
+        Built-in schedule of the grid: ``train`` or ``test``.
+    probabilities:
+        Your own schedule for the grid instead (per-second release probability of every OD
+        pair, one value per period of equal length).
+    net, routes, sumocfg:
+        Your own network and route files, or a ``.sumocfg``, instead of the grid.
+    """
+
+    rows: int = 4
+    cols: int = 4
+    demand: str = "test"
+    probabilities: tuple[float, ...] | None = None
+    net: str | None = None
+    routes: tuple[str, ...] = ()
+    sumocfg: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
+        if self.probabilities is not None:
+            object.__setattr__(self, "probabilities", tuple(float(p) for p in self.probabilities))
+        if self.routes and not (self.net or self.sumocfg):
+            raise ConfigError("--routes needs --net; give the network the routes belong to")
+
+    @property
+    def uses_files(self) -> bool:
+        return bool(self.net or self.sumocfg)
+
+    def build(self) -> GridScenario | FileScenario:
+        """The scenario object (files are checked here)."""
+        if self.uses_files:
+            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg)
+        demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
+        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["routes"] = list(self.routes)
+        d["probabilities"] = list(self.probabilities) if self.probabilities is not None else None
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "ScenarioConfig":
+        reject_unknown_keys({f.name for f in fields(cls)}, data, "scenario")
+        return cls(**data)
+
+
+CONTROLLER_NAMES = ("max-pressure", "fixed-time", "random")
+DEFAULT_COMPARE_SECONDS = 4000.0
+"""Episode length of a comparison of controllers unless another is given."""
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One recorded evaluation episode: a rule-based controller, or the learners of a checkpoint.
+
+    Parameters
+    ----------
+    env:
+        Episode length (``episode_s``), seed, timing and SUMO settings.
+    scenario:
+        What is simulated.
+    controller:
+        ``max-pressure``, ``fixed-time`` or ``random``; ignored when ``checkpoint`` is set.
+    cycle_s:
+        Fixed-time cycle length.
+    checkpoint:
+        A checkpoint folder: evaluate its learners greedily (see :meth:`for_checkpoint`).
+    label:
+        Name of the run in its summary (default: the controller or the scheme).
+    record_activations:
+        Checkpoints only: save every agent's first-layer activations (for t-SNE).
+    """
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    controller: str = "max-pressure"
+    cycle_s: float = 60.0
+    checkpoint: str | None = None
+    label: str | None = None
+    record_activations: bool = False
+
+    def __post_init__(self) -> None:
+        if self.checkpoint is None and self.controller not in CONTROLLER_NAMES:
+            raise ConfigError(f"unknown controller '{self.controller}'; choose one of {', '.join(CONTROLLER_NAMES)}")
+        if not self.cycle_s > 0:
+            raise ConfigError(f"cycle_s={self.cycle_s} is not positive; give a cycle length > 0 s")
+        if self.checkpoint is not None:
+            object.__setattr__(self, "checkpoint", str(self.checkpoint))
+
+    @property
+    def name(self) -> str:
+        return self.label or self.controller
+
+    @classmethod
+    def for_checkpoint(
+        cls,
+        checkpoint: str | Path,
+        train: TrainConfig,
+        demand: str | None = None,
+        scenario: ScenarioConfig | None = None,
+        env: dict[str, Any] | None = None,
+        label: str | None = None,
+        record_activations: bool = False,
+    ) -> "EvalConfig":
+        """Greedy evaluation of learners trained with ``train``.
+
+        Parameters
+        ----------
+        checkpoint:
+            The checkpoint folder.
+        train:
+            The training run's configuration (its environment and grid are the defaults).
+        demand:
+            Built-in schedule on the training grid (default: the run's ``eval_demand``, the test demand).
+        scenario:
+            Another scenario instead of the training grid (``demand`` is then ignored).
+        env:
+            Changes to the training environment (e.g. ``{"episode_s": 4000, "seed": 11}``); the
+            seed defaults to the training run's.
+        label:
+            Default: the scheme.
+        """
+        scenario = scenario or ScenarioConfig(rows=train.rows, cols=train.cols, demand=demand or train.eval_demand)
+        env_config = EnvConfig.from_dict(merged({**train.env.to_dict(), "seed": train.seed}, env or {}))
+        return cls(env=env_config, scenario=scenario, checkpoint=str(checkpoint), label=label or train.scheme, record_activations=record_activations)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["env"] = self.env.to_dict()
+        d["scenario"] = self.scenario.to_dict()
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "EvalConfig":
+        data = dict(data)
+        reject_unknown_keys({f.name for f in fields(cls)}, data, "evaluation")
+        env = data.pop("env", {})
+        scenario = data.pop("scenario", {})
+        return cls(
+            env=EnvConfig.from_dict(env) if isinstance(env, dict) else env,
+            scenario=ScenarioConfig.from_dict(scenario) if isinstance(scenario, dict) else scenario,
+            **data,
+        )

@@ -10,7 +10,6 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sb3_tsc.env.topology import check_sumo_xml
 from sb3_tsc.errors import ScenarioError
 from sb3_tsc.scenario.demand import (
     TEST_SCHEDULE,
@@ -22,6 +21,7 @@ from sb3_tsc.scenario.demand import (
     write_demand,
 )
 from sb3_tsc.scenario.grid import GridSpec, build_grid
+from sb3_tsc.sumo_tools import check_sumo_xml
 
 __all__ = [
     "SumoInputs",

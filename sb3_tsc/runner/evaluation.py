@@ -1,4 +1,4 @@
-"""Run one episode of a rule-based controller and write its metrics.
+"""Evaluation: one recorded episode of a rule-based controller or of trained learners (greedy).
 
 A run folder holds ``config.json`` (everything needed to repeat the run), ``metrics.csv`` (one row
 per control step after the warm-up) and ``summary.json`` (episode means, trip-level delay,
@@ -12,9 +12,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 from sb3_tsc import __version__
-from sb3_tsc.env import EnvConfig, TrafficSignalEnv
+from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import EpisodeRecorder, trip_statistics, write_json
+from sb3_tsc.runner.config import SHARED, EvalConfig, ScenarioConfig, TrainConfig
+from sb3_tsc.runner.envs import EnvFactory
 
 
 def prepare_out_dir(out_dir: str | Path, overwrite: bool = False) -> Path:
@@ -102,120 +104,91 @@ def _provenance() -> dict[str, str]:
     return {"sb3_tsc_version": __version__, "sumo_version": _sumo_version(), "python": platform.python_version()}
 
 
-def evaluate_controller(
-    controller: Any,
-    controller_name: str,
-    scenario: Any,
-    config: EnvConfig,
-    out_dir: str | Path,
-    progress: bool = True,
-    overwrite: bool = False,
-) -> dict[str, Any]:
-    """Run one episode with a rule-based ``controller`` and write the run folder; return the summary.
+def make_controller(config: EvalConfig) -> Any:
+    """The rule-based controller an evaluation names (the random one seeded with the episode's seed)."""
+    if config.controller == "fixed-time":
+        return FixedTime(cycle_s=config.cycle_s)
+    if config.controller == "random":
+        return RandomStage(seed=config.env.seed)
+    return MaxPressure()
+
+
+def checkpoint_config(
+    checkpoint: str | Path,
+    demand: str | None = None,
+    scenario: ScenarioConfig | None = None,
+    env: dict[str, Any] | None = None,
+    label: str | None = None,
+    record_activations: bool = False,
+) -> EvalConfig:
+    """The :class:`EvalConfig` of a greedy evaluation of a training run's learners.
+
+    ``checkpoint`` is a training run folder (its latest checkpoint is used) or a checkpoint
+    folder; the other arguments are those of :meth:`EvalConfig.for_checkpoint`.
+    """
+    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
+
+    ckpt = resolve_checkpoint(checkpoint)
+    train = TrainConfig.from_dict(load_runner_state(ckpt)["config"])
+    return EvalConfig.for_checkpoint(ckpt, train, demand, scenario, env, label, record_activations)
+
+
+def evaluate(config: EvalConfig, out_dir: str | Path, progress: bool = True, overwrite: bool = False, factory: EnvFactory | None = None) -> dict[str, Any]:
+    """Run one recorded evaluation episode and write its run folder; return the summary.
 
     Parameters
     ----------
-    controller:
-        Object with ``reset(env)`` and ``act(env)``.
-    controller_name:
-        Label saved in the config and summary.
-    scenario:
-        ``GridScenario`` or ``FileScenario``.
     config:
-        Environment settings (episode length, seed, timing...).
+        What to evaluate, on which scenario and episode (see :class:`EvalConfig`).
     out_dir:
-        Run folder.
+        Run folder: ``config.json``, ``metrics.csv``, ``summary.json``, ``sumo/``.
     progress:
         Show a progress bar over simulated time.
+    overwrite:
+        Allow writing over a finished run in ``out_dir``.
+    factory:
+        Builds the env (default: the traffic-signal env with a Max Pressure warm-up).
     """
+    factory = factory or EnvFactory()
+    if config.checkpoint is not None:
+        return _evaluate_learners(config, out_dir, progress, overwrite, factory)
+    scenario = config.scenario.build()  # files are checked before anything is written
     out = prepare_out_dir(out_dir, overwrite)
-    env = TrafficSignalEnv(scenario=scenario, config=config, work_dir=out / "sumo")
+    controller = make_controller(config)
+    env = factory.env(scenario, config.env, work_dir=out / "sumo")
     run_config = {
-        "controller": controller_name,
+        "controller": config.name,
         "controller_settings": {k: v for k, v in vars(controller).items() if not k.startswith("_") and k != "rng"},
-        "env": config.to_dict(),
-        "scenario": scenario.describe(),
+        "env": config.env.to_dict(),
+        "scenario": env.scenario.describe(),
+        "eval": config.to_dict(),
         **_provenance(),
     }
     return run_episode(
-        env, lambda _obs: controller.act(env), controller_name, out, run_config, config.seed, progress, lambda: controller.reset(env)
+        env, lambda _obs: controller.act(env), config.name, out, run_config, config.env.seed, progress, lambda: controller.reset(env)
     )
 
 
-def evaluate_checkpoint(
-    checkpoint: str | Path,
-    out_dir: str | Path,
-    demand: str | None = None,
-    seconds: float | None = None,
-    max_green_s: float | None = None,
-    seed: int | None = None,
-    progress: bool = True,
-    overwrite: bool = False,
-    label: str | None = None,
-    record_activations: bool = False,
-    scenario: Any = None,
-) -> dict[str, Any]:
-    """Greedy evaluation of trained learners: no exploration, dropout off.
-
-    Parameters
-    ----------
-    checkpoint:
-        A training run folder (its latest checkpoint is used) or a checkpoint folder.
-    out_dir:
-        Run folder of the evaluation.
-    demand:
-        Built-in schedule (default: the run's ``eval_demand``, the test demand).
-    seconds:
-        Episode length (default: the run's).
-    max_green_s:
-        Override of the maximum green (sensitivity study).
-    seed:
-        Episode seed (default: the run's seed).
-    label:
-        Name in the summary (default: the scheme, e.g. ``s2r2l``).
-    record_activations:
-        Save every agent's first-layer activations and chosen stage at each control step to
-        ``activations.npz`` (keys ``<agent>/features``, ``<agent>/stage``), e.g. for t-SNE.
-    scenario:
-        The scenario the learners were trained on, when it is not the built-in grid (``demand``
-        is then ignored).
-    """
+def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, overwrite: bool, factory: EnvFactory) -> dict[str, Any]:
+    """Greedy evaluation of the learners of ``config.checkpoint``: no exploration, dropout off."""
     import numpy as np
 
+    # torch and SB3 only when learners are evaluated
+    from sb3_tsc.learners import BatchedGreedy, SharedGreedy
     from sb3_tsc.runner.checkpoint import load_learners, load_runner_state, resolve_checkpoint
-    from sb3_tsc.runner.config import TrainConfig
-    from sb3_tsc.runner.train import SHARED, shared_env_stack
-    from sb3_tsc.scenario import GridScenario, GridSpec, schedule_by_name
-    from wrappers import apply_scheme
 
-    ckpt = resolve_checkpoint(checkpoint)
+    ckpt = resolve_checkpoint(config.checkpoint)
     state = load_runner_state(ckpt)
     train_cfg = TrainConfig.from_dict(state["config"])
-    env_changes: dict[str, Any] = {}
-    if seconds is not None:
-        env_changes["episode_s"] = float(seconds)
-    if max_green_s is not None:
-        env_changes["timing"] = {**train_cfg.env.timing.__dict__, "max_green_s": float(max_green_s)}
-    env_cfg = EnvConfig.from_dict({**train_cfg.env.to_dict(), **env_changes, "seed": train_cfg.seed if seed is None else seed})
-    demand = demand or train_cfg.eval_demand
-    if scenario is None:
-        scenario = GridScenario(spec=GridSpec(rows=train_cfg.rows, cols=train_cfg.cols), demand=schedule_by_name(demand))
+    scenario = config.scenario.build()  # files are checked before anything is written
     out = prepare_out_dir(out_dir, overwrite)
-    base = TrafficSignalEnv(scenario, env_cfg, work_dir=out / "sumo")
-    env = apply_scheme(base, train_cfg.scheme, train_cfg.self_weight)
-    agents = list(base.possible_agents)
+    env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
+    agents = list(env.unwrapped.possible_agents)
     if train_cfg.learners == SHARED:
-        env = shared_env_stack(env, train_cfg.agent_id_feature)
         model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
         nets = {a: model for a in agents}
-
-        def greedy(obs):
-            q = model.q_values(np.stack([obs[a] for a in agents]))
-            return {a: int(q[k].argmax()) for k, a in enumerate(agents)}
-
+        greedy = SharedGreedy(model, agents).act
     else:
-        from sb3_tsc.learners.batched import BatchedGreedy
-
         nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
         greedy = BatchedGreedy(nets).act
 
@@ -223,24 +196,24 @@ def evaluate_checkpoint(
 
     def choose(obs):
         actions = greedy(obs)
-        if record_activations:
+        if config.record_activations:
             for a in agents:
                 features = nets[a].first_layer_activations(obs[a][None])[0]
                 recorded.setdefault(f"{a}/features", []).append(features)
                 recorded.setdefault(f"{a}/stage", []).append(actions[a])
         return actions
 
-    name = label or train_cfg.scheme
     run_config = {
-        "controller": name,
+        "controller": config.name,
         "checkpoint": str(ckpt),
         "trained_episodes": state["episodes_done"],
         "train": train_cfg.to_dict(),
-        "env": env_cfg.to_dict(),
-        "scenario": scenario.describe(),
+        "env": config.env.to_dict(),
+        "scenario": env.unwrapped.scenario.describe(),
+        "eval": config.to_dict(),
         **_provenance(),
     }
-    summary = run_episode(env, choose, name, out, run_config, env_cfg.seed, progress)
-    if record_activations:
+    summary = run_episode(env, choose, config.name, out, run_config, config.env.seed, progress)
+    if config.record_activations:
         np.savez_compressed(out / "activations.npz", **{k: np.asarray(v) for k, v in recorded.items()})
     return summary

@@ -1,0 +1,67 @@
+"""Measured turning proportions: which share of the vehicles leaving an edge goes to each next edge.
+
+A vehicle counts for the movement (l, m) when it is seen on a sensed lane of edge m after having
+been seen last on edge l. A vehicle on a junction's internal lanes (not sensed) keeps its last
+sensed edge. Every movement starts with a count of 1 (a uniform prior until vehicles are seen).
+Max Pressure reads the shares (thesis equation 5.1).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class TurnCounter:
+    """Counts movements between sensed edges, one probe reading at a time.
+
+    Parameters
+    ----------
+    lanes:
+        The probe's lanes, in its order.
+    lane_edge:
+        Edge of every sensed lane.
+    movements:
+        The (incoming edge, outgoing edge) pairs controlled by some light.
+    """
+
+    def __init__(self, lanes: list[str], lane_edge: dict[str, str], movements: set[tuple[str, str]]) -> None:
+        self.lanes = list(lanes)
+        self.lane_edge = dict(lane_edge)
+        self.movements = set(movements)
+        self.movements_from: dict[str, list[str]] = {}
+        for l, m in sorted(self.movements):
+            self.movements_from.setdefault(l, []).append(m)
+        self.shares: dict[str, dict[str, float]] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every vehicle; every movement back to the prior count of 1."""
+        self.counts = {m: 1.0 for m in self.movements}
+        self.last_edge: dict[str, str] = {}
+
+    def update(self, lane_ids: list[Any], in_network: Any) -> None:
+        """Count the moves since the last reading and refresh the shares.
+
+        ``lane_ids[k]`` holds the vehicles on lane k; ``in_network`` answers ``v in`` for every
+        vehicle still in the simulation.
+        """
+        last = self.last_edge
+        current: dict[str, str] = {}
+        counts = self.counts
+        movements = self.movements
+        for k, lane in enumerate(self.lanes):
+            edge = self.lane_edge[lane]
+            for v in lane_ids[k]:
+                current[v] = edge
+                prev = last.get(v)
+                if prev is not None and prev != edge and (prev, edge) in movements:
+                    counts[(prev, edge)] += 1.0
+        for v, edge in last.items():  # on a junction's internal lanes: keep the last sensed edge
+            if v not in current and v in in_network:
+                current[v] = edge
+        self.last_edge = current
+        shares: dict[str, dict[str, float]] = {}
+        for edge, outs in self.movements_from.items():
+            total = sum(counts[(edge, m)] for m in outs)
+            shares[edge] = {m: counts[(edge, m)] / total for m in outs}
+        self.shares = shares

@@ -1,0 +1,122 @@
+"""One learner per agent, fed by the lockstep runner instead of SB3's ``learn``.
+
+SB3's ``OffPolicyAlgorithm.collect_rollouts`` steps an env, stores each transition, counts it,
+calls the algorithm's per-step hook ``_on_step`` and trains on the ``train_freq`` schedule. In
+the multi-agent runner the env is shared by all agents, so :class:`LockstepLearner` does the same
+per agent and per control step, for transitions the runner hands it. It also keeps one n-step
+stream per simulation worker in the replay buffer, so n-step returns never cross from one
+worker's episode into another's. :class:`~sb3_tsc.learners.dqn.PrioritizedDQN` stays the
+algorithm alone.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.logger import Logger
+
+from sb3_tsc.learners.buffers import SharedPrioritizedBuffer
+from sb3_tsc.learners.config import LearnerConfig
+from sb3_tsc.learners.dqn import PrioritizedDQN
+
+
+class SpacesOnlyEnv(gym.Env):
+    """Carries an agent's spaces so SB3 can build a learner; the runner steps the real env."""
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self.observation_space = observation_space
+        self.action_space = action_space
+
+    def reset(self, *, seed=None, options=None):
+        raise RuntimeError("SpacesOnlyEnv is not steppable; the multi-agent runner feeds the learner")
+
+    def step(self, action):
+        raise RuntimeError("SpacesOnlyEnv is not steppable; the multi-agent runner feeds the learner")
+
+
+def make_learner(
+    observation_space: gym.Space,
+    action_space: gym.Space,
+    learner: LearnerConfig,
+    seed: int,
+    beta_anneal_steps: int,
+) -> PrioritizedDQN:
+    """One agent's learner, to be fed by a :class:`LockstepLearner`.
+
+    Parameters
+    ----------
+    observation_space, action_space:
+        The agent's spaces (after its scheme wrapper).
+    learner:
+        Hyperparameters.
+    seed:
+        Seed of SB3, exploration and the PER sampler.
+    beta_anneal_steps:
+        Learning steps over which PER's beta rises to its final value.
+    """
+    model = PrioritizedDQN("MlpPolicy", SpacesOnlyEnv(observation_space, action_space), learner=learner, seed=seed, beta_anneal_steps=beta_anneal_steps)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    model.policy.set_training_mode(False)
+    return model
+
+
+class LockstepLearner:
+    """Feeds one :class:`PrioritizedDQN` a transition per control step, as SB3's rollouts would.
+
+    Parameters
+    ----------
+    model:
+        The agent's learner (fresh from :func:`make_learner` or loaded from a checkpoint).
+    streams:
+        Simulation workers feeding it. With more than one, the buffer is split evenly into one
+        prioritized n-step stream per worker, sampled jointly by priority
+        (:class:`~sb3_tsc.learners.buffers.SharedPrioritizedBuffer`).
+    """
+
+    def __init__(self, model: PrioritizedDQN, streams: int = 1) -> None:
+        self.model = model
+        self.streams = int(streams)
+        buffer = model.replay_buffer
+        if streams == 1 or (isinstance(buffer, SharedPrioritizedBuffer) and buffer.n_envs == streams):
+            return
+        if not model.learner_config.per.enabled:
+            raise ValueError("several experience streams need prioritized replay (per.enabled = true)")
+        if buffer.size() > 0:
+            raise ValueError("the replay buffer already holds transitions of another stream layout")
+        # the n-step and PER settings SB3 built the single-stream buffer with
+        model.replay_buffer = SharedPrioritizedBuffer(
+            model.buffer_size, model.observation_space, model.action_space, model.device, n_envs=streams, **model.replay_buffer_kwargs
+        )
+
+    def observe(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        truncated: bool,
+        terminated: bool = False,
+        stream: int = 0,
+    ) -> bool:
+        """Store one transition, count it, and learn when the schedule says so; True if it learned.
+
+        A truncated step (time limit) is stored as ``done`` with ``TimeLimit.truncated`` set, so
+        SB3 bootstraps it instead of treating it as terminal. ``stream`` is the simulation worker
+        the transition came from; every schedule counts transitions, so K workers give the same
+        learning per transition as one.
+        """
+        model = self.model
+        done = terminated or truncated
+        infos = [{"TimeLimit.truncated": truncated and not terminated}]
+        buffer = model.replay_buffer.buffers[stream] if isinstance(model.replay_buffer, SharedPrioritizedBuffer) else model.replay_buffer
+        buffer.add(obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos)
+        model.num_timesteps += 1
+        model._on_step()  # SB3's per-step hook, as collect_rollouts calls it: target sync, epsilon
+        if model.num_timesteps >= model.learning_starts and model.num_timesteps % model.train_freq.frequency == 0:
+            model.train(model.gradient_steps, model.batch_size)
+            return True
+        return False
+
+    def end_episode(self) -> None:
+        """Advance the learner's episode clock."""
+        self.model.on_episode_end()

@@ -1,0 +1,167 @@
+"""Independent learners in lockstep: one DQN per agent, all fed from the same simulations.
+
+Read top to bottom:
+
+    for each round of K episodes (K = 1: one simulation in this process):
+        reset the simulations (Max Pressure warm-up inside, nothing stored)
+        every control step:
+            each agent acts epsilon-greedily on its own (scheme-shaped) observation, dropout off
+              (all agents' Q-networks evaluated in one batch)
+            the simulations advance 5 s; each transition goes into its own agent's buffer
+              (simulation k's into stream k)
+            each learner learns / syncs its target on its own schedule
+        log the episodes, checkpoint everything atomically
+
+With K worker processes the loop is pipelined: as soon as the workers return a step, the next
+actions are chosen and sent, and the learners store and learn from the step while the workers
+simulate the next one (actions then come from the policy one learning update behind).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.learners import BatchedGreedy, LockstepLearner, PrioritizedDQN, make_learner
+from sb3_tsc.runner.checkpoint import load_learners, restore_random_states, save_checkpoint
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.logging import RunLogger
+from sb3_tsc.runner.progress import EpisodeBar, episode_line
+from sb3_tsc.runner.simulations import InProcessSimulation, SimStep
+from sb3_tsc.runner.workers import WorkerSimulations
+
+LearnerFactory = Callable[..., PrioritizedDQN]
+"""Called like :func:`~sb3_tsc.learners.make_learner`: (obs space, action space, learner config, seed, beta steps)."""
+
+
+def open_simulations(config: TrainConfig, run_dir: Path, scenario: Any, factory: EnvFactory):
+    """One simulation in this process (K = 1) or K worker processes."""
+    if config.sim_workers == 1:
+        return InProcessSimulation(config, run_dir, scenario, factory)
+    return WorkerSimulations(config, run_dir, config.sim_workers, scenario, factory)
+
+
+def build_learners(config: TrainConfig, spaces: dict, state: dict | None, checkpoint: Path | None, learner_factory: LearnerFactory) -> tuple[dict[str, LockstepLearner], int]:
+    """Fresh learners, or those of ``checkpoint``; and the control steps done so far."""
+    if checkpoint is not None:
+        models = load_learners(checkpoint, spaces, load_buffers=True)
+        restore_random_states(state["random"])
+        global_step = state["global_step"]
+    else:
+        models = {
+            a: learner_factory(*spaces[a], config.learner, config.learner_seed(k), config.planned_learning_steps)
+            for k, a in enumerate(spaces)
+        }
+        global_step = 0
+    return {a: LockstepLearner(m, config.sim_workers) for a, m in models.items()}, global_step
+
+
+class Lockstep:
+    """The learners' side of the loop: acting, storing, logging, episode ends, checkpoints."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path, learners: dict[str, LockstepLearner], logger: RunLogger, global_step: int) -> None:
+        self.config = config
+        self.run_dir = run_dir
+        self.learners = learners
+        self.logger = logger
+        self.global_step = global_step
+        self.acting = BatchedGreedy({a: lr.model for a, lr in learners.items()})
+
+    def choose(self, observations: list[dict[str, np.ndarray]]) -> list[dict[str, int]]:
+        return [self.acting.epsilon_greedy(obs) for obs in observations]
+
+    def observe(self, obs: list[dict], actions: list[dict], steps: list[SimStep]) -> None:
+        """Hand every agent its transitions, simulation by simulation; log each learning step."""
+        for k, step in enumerate(steps):
+            self.global_step += 1
+            for a, learner in self.learners.items():
+                if learner.observe(obs[k][a], actions[k][a], step.rewards[a], step.observations[a], step.truncations[a], step.terminations[a], stream=k):
+                    self.logger.learner(a, learner.model.stats, learner.model.exploration_rate, self.global_step)
+
+    def exploration_rate(self) -> float:
+        return float(np.mean([lr.model.exploration_rate for lr in self.learners.values()]))
+
+    def end_episodes(self, steps: list[SimStep], episodes_done: int, wall_s: float, echo: bool) -> list[dict[str, Any]]:
+        """Advance every learner's episode clock per finished episode, log them, checkpoint."""
+        summaries = []
+        for step in steps:
+            for learner in self.learners.values():
+                learner.end_episode()
+            summary = dict(step.summary)
+            summary.update(epsilon=self.exploration_rate(), global_step=self.global_step, wall_s=wall_s)
+            self.logger.episode(summary)
+            summaries.append(summary)
+        agents = list(self.learners)
+        saved = save_checkpoint(
+            self.run_dir,
+            episodes_done,
+            {a: lr.model for a, lr in self.learners.items()},
+            {"global_step": self.global_step, "config": self.config.to_dict(), "mode": "independent", "agents": agents},
+            save_buffers=self.config.save_replay_buffers,
+        )
+        if echo:
+            for summary in summaries:
+                print(episode_line(summary, self.config, saved), flush=True)
+        return summaries
+
+
+def run_round(sims, lockstep: Lockstep, episodes: list[int], bar: EpisodeBar) -> list[SimStep]:
+    """Simulate episodes ``episodes`` (one per simulation) to their end; return the last steps."""
+    obs = sims.reset(episodes)
+    actions = lockstep.choose(obs)
+    sims.step_async(actions)
+    while True:
+        steps = sims.step_wait()
+        next_obs = [s.observations for s in steps]
+        ended = steps[0].summary is not None
+        if sims.overlaps and not ended:
+            next_actions = lockstep.choose(next_obs)
+            sims.step_async(next_actions)  # the workers simulate while the learners learn
+        lockstep.observe(obs, actions, steps)
+        bar.update(steps[0], lockstep.exploration_rate)
+        if ended:
+            return steps
+        if not sims.overlaps:
+            next_actions = lockstep.choose(next_obs)
+            sims.step_async(next_actions)
+        obs, actions = next_obs, next_actions
+
+
+def train_lockstep(
+    config: TrainConfig,
+    run_dir: Path,
+    state: dict | None,
+    checkpoint: Path | None,
+    progress: bool,
+    echo: bool,
+    scenario: Any,
+    factory: EnvFactory,
+    learner_factory: LearnerFactory = make_learner,
+) -> list[dict[str, Any]]:
+    """Train independent learners from episode ``state['episodes_done']`` (0 when fresh)."""
+    k_sims = config.sim_workers
+    first_episode = state["episodes_done"] if state else 0
+    if first_episode % k_sims:
+        raise ConfigError(f"the checkpoint is at episode {first_episode}, not a multiple of sim_workers={k_sims}")
+    sims = open_simulations(config, run_dir, scenario, factory)
+    summaries: list[dict[str, Any]] = []
+    logger = None
+    try:
+        learners, global_step = build_learners(config, sims.spaces(), state, checkpoint, learner_factory)
+        logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
+        lockstep = Lockstep(config, run_dir, learners, logger, global_step)
+        for first in range(first_episode, config.episodes, k_sims):
+            started = time.perf_counter()
+            with EpisodeBar(progress, config, first, workers=k_sims) as bar:
+                steps = run_round(sims, lockstep, list(range(first, first + k_sims)), bar)
+            summaries += lockstep.end_episodes(steps, first + k_sims, time.perf_counter() - started, echo)
+    finally:
+        if logger is not None:
+            logger.close()
+        sims.close()
+    return summaries

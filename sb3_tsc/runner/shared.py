@@ -1,0 +1,180 @@
+"""Parameter sharing (thesis 3.3): one DQN for every agent, trained by SB3's own ``learn``.
+
+The env stack of :meth:`EnvFactory.training <sb3_tsc.runner.envs.EnvFactory.training>` is
+padded to equal observation sizes (optionally tagged with a one-hot agent id) by SuperSuit and
+vectorised into an SB3 VecEnv with one sub-env per agent. :class:`EpisodeCallback` logs every
+learning step and every finished episode (whose summary the monitor leaves in ``infos``) and
+checkpoints between episodes.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.utils import set_random_seed
+
+from sb3_tsc.learners import PrioritizedDQN
+from sb3_tsc.runner.checkpoint import random_states, restore_random_states, save_checkpoint
+from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.envs import EnvFactory, shared_vec_env
+from sb3_tsc.runner.logging import RunLogger
+from sb3_tsc.runner.monitor import episode_summary
+from sb3_tsc.runner.progress import episode_line
+
+
+def shared_model(config: TrainConfig, vec: Any, n_agents: int, state: dict | None, checkpoint: Path | None) -> tuple[PrioritizedDQN, int]:
+    """A fresh shared learner on ``vec``, or the one of ``checkpoint``; and the control steps done."""
+    if checkpoint is not None:
+        model = PrioritizedDQN.load(Path(checkpoint) / "learners" / f"{SHARED}.zip", env=vec, device="cpu")
+        buffer = Path(checkpoint) / "buffers" / f"{SHARED}.pkl"
+        if buffer.is_file():
+            model.load_replay_buffer(buffer)
+        if SHARED in state.get("action_space_rng", {}):
+            model.action_space.np_random.bit_generator.state = state["action_space_rng"][SHARED]
+        restore_random_states(state["random"])
+        global_step = state["global_step"]
+    else:
+        seed = config.learner_seed(0)
+        # SuperSuit's vector env has no seed(): seed SB3's generators here, episodes seed the env
+        set_random_seed(seed)
+        lc = config.learner
+        model = PrioritizedDQN(
+            "MlpPolicy",
+            vec,
+            learner=lc,
+            shared_buffer=True,
+            seed=None,
+            beta_anneal_steps=config.planned_learning_steps,
+            # SB3 counts transitions (one per agent and control step) here; keep control steps
+            target_update_interval=lc.target_update_interval * n_agents,
+            learning_starts=lc.learning_starts * n_agents,
+        )
+        model.per_rng = np.random.default_rng(seed)
+        model.action_space.seed(seed)
+        global_step = 0
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model, global_step
+
+
+class EpisodeCallback(BaseCallback):
+    """Logs learning steps and episodes, checkpoints between episodes, stops after the last one.
+
+    SB3 calls ``_on_step`` after the env step and before it stores the transition and runs the
+    algorithm's own per-step hook. An episode's checkpoint therefore waits for the next callback
+    (the next step, or the end of the rollout), with the random states of the step it ended on,
+    so that it holds the episode's last transition and schedule update.
+
+    Parameters
+    ----------
+    config:
+        The run.
+    run_dir:
+        Where checkpoints go.
+    logger:
+        The run's TensorBoard / CSV logger.
+    global_step:
+        Control steps done before this ``learn`` call.
+    episodes_done:
+        Episodes done before it.
+    agents:
+        Agent ids (saved in the checkpoint).
+    echo:
+        Print one line per finished episode.
+    """
+
+    def __init__(self, config: TrainConfig, run_dir: Path, logger: RunLogger, global_step: int, episodes_done: int, agents: list[str], echo: bool) -> None:
+        super().__init__()
+        self.config = config
+        self.run_dir = run_dir
+        self.run_logger = logger
+        self.global_step = global_step
+        self.episodes_done = episodes_done
+        self.agents = agents
+        self.echo = echo
+        self.summaries: list[dict[str, Any]] = []
+        self.pending: tuple[dict[str, Any], dict[str, Any]] | None = None
+        self.learning_steps = 0
+        self.started = time.perf_counter()
+
+    def _on_training_start(self) -> None:
+        self.learning_steps = self.model.learning_steps
+
+    def _on_step(self) -> bool:
+        self.finish_pending()
+        if self.episodes_done >= self.config.episodes:
+            return False  # the step that began after the last episode is not stored
+        self.global_step += 1
+        model = self.model
+        if model.learning_steps != self.learning_steps:
+            self.learning_steps = model.learning_steps
+            self.run_logger.learner(SHARED, model.stats, model.exploration_rate, self.global_step)
+        summary = episode_summary(self.locals["infos"])
+        if summary is not None:
+            model.on_episode_end()
+            self.episodes_done += 1
+            summary = {**summary, "global_step": self.global_step, "wall_s": time.perf_counter() - self.started}
+            self.started = time.perf_counter()
+            runner_state = {
+                "random": random_states(),
+                "action_space_rng": {SHARED: model.action_space.np_random.bit_generator.state},
+            }
+            self.pending = (summary, runner_state)
+        return True
+
+    def _on_rollout_end(self) -> None:
+        self.finish_pending()
+
+    def _on_training_end(self) -> None:
+        self.finish_pending()
+
+    def finish_pending(self) -> None:
+        """Log and checkpoint the episode that ended on the previous step."""
+        if self.pending is None:
+            return
+        summary, runner_state = self.pending
+        self.pending = None
+        summary = {**summary, "epsilon": self.model.exploration_rate}
+        self.run_logger.episode(summary)
+        saved = save_checkpoint(
+            self.run_dir,
+            summary["episode"] + 1,
+            {SHARED: self.model},
+            {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), "mode": SHARED, "agents": self.agents},
+            save_buffers=self.config.save_replay_buffers,
+        )
+        self.summaries.append(summary)
+        if self.echo:
+            print(episode_line(summary, self.config, saved), flush=True)
+
+
+def train_shared(
+    config: TrainConfig,
+    run_dir: Path,
+    state: dict | None,
+    checkpoint: Path | None,
+    progress: bool,
+    echo: bool,
+    scenario: Any,
+    factory: EnvFactory,
+) -> list[dict[str, Any]]:
+    """Train the shared learner from episode ``state['episodes_done']`` (0 when fresh)."""
+    first_episode = state["episodes_done"] if state else 0
+    stack = factory.training(config, run_dir, scenario, first_episode)
+    agents = list(stack.base.possible_agents)
+    vec = shared_vec_env(stack.top, config.agent_id_feature)
+    model, global_step = shared_model(config, vec, len(agents), state, checkpoint)
+    logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
+    callback = EpisodeCallback(config, run_dir, logger, global_step, first_episode, agents, echo)
+    remaining = (config.episodes - first_episode) * config.control_steps_per_episode * len(agents)
+    try:
+        if remaining > 0:
+            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=checkpoint is None, progress_bar=progress)
+    finally:
+        logger.close()
+        vec.close()
+    return callback.summaries

@@ -1,0 +1,93 @@
+"""The simulations that feed the lockstep learners: one training env in this process, or K workers.
+
+Both implement the same small interface, which is all the lockstep loop knows of them:
+
+    count                      K, the episodes simulated at once
+    overlaps                   True when ``step_async`` returns before the step is simulated
+    spaces()                   agent -> (observation space, action space) of the learners
+    reset(episodes)            start training episode ``episodes[k]`` on simulation k
+    step_async(actions)        hand every simulation its agents' actions
+    step_wait()                one :class:`SimStep` per simulation
+    close()
+
+:class:`InProcessSimulation` is the single env of a one-process run (libsumo allows one
+simulation per process); :class:`~sb3_tsc.runner.workers.WorkerSimulations` runs K processes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.envs import EnvFactory, TrainingStack
+from sb3_tsc.runner.monitor import episode_summary
+
+
+@dataclass
+class SimStep:
+    """One control step of one simulation: the transition's second half and the episode's state."""
+
+    observations: dict[str, np.ndarray]
+    rewards: dict[str, float]
+    terminations: dict[str, bool]
+    truncations: dict[str, bool]
+    time_s: float
+    avg_delay_s: float
+    summary: dict[str, Any] | None  # set on the episode's last step
+
+
+def stack_step(stack: TrainingStack, actions: dict[str, int]) -> SimStep:
+    """Step a training stack once."""
+    obs, rewards, terms, truncs, infos = stack.top.step(actions)
+    base = stack.base
+    return SimStep(obs, rewards, terms, truncs, base.time_s, base.step_metrics["avg_delay_s"], episode_summary(infos))
+
+
+def stack_reset(stack: TrainingStack, episode: int) -> dict[str, np.ndarray]:
+    """Start training episode ``episode`` (its seed follows from the index) and return the observations."""
+    stack.monitor.episode = episode
+    obs, _infos = stack.top.reset()
+    return obs
+
+
+class InProcessSimulation:
+    """The training env of a one-process run, stepped when its results are asked for.
+
+    Parameters
+    ----------
+    config:
+        The training configuration.
+    run_dir:
+        Run folder (SUMO works in ``run_dir/sumo``).
+    scenario:
+        What to simulate (default: the run's grid with its train demand).
+    factory:
+        Builds the env stack.
+    """
+
+    count = 1
+    overlaps = False
+
+    def __init__(self, config: TrainConfig, run_dir: Path, scenario: Any = None, factory: EnvFactory | None = None) -> None:
+        self.stack = (factory or EnvFactory()).training(config, run_dir, scenario)
+        self._actions: dict[str, int] | None = None
+
+    def spaces(self) -> dict[str, tuple[Any, Any]]:
+        return self.stack.spaces()
+
+    def reset(self, episodes: list[int]) -> list[dict[str, np.ndarray]]:
+        (episode,) = episodes
+        return [stack_reset(self.stack, episode)]
+
+    def step_async(self, actions: list[dict[str, int]]) -> None:
+        (self._actions,) = actions
+
+    def step_wait(self) -> list[SimStep]:
+        return [stack_step(self.stack, self._actions)]
+
+    def close(self) -> None:
+        self.stack.close()

@@ -1,0 +1,184 @@
+"""The runner on a fake env (no SUMO): the lockstep loop, the shared mode, resume, the factory.
+
+Expected values are worked out from the fake env's rules (tests/fake_env.py) and the schedules:
+20 control steps per episode ((400 - 300) s / 5 s), learning whenever the learner's step count
+t >= 4 is even, epsilon = 0.995 ** (control steps).
+"""
+
+from __future__ import annotations
+
+import csv
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+from fake_env import AGENTS, FakeSignalEnv, target_action
+
+from sb3_tsc.learners import make_learner
+from sb3_tsc.runner import EnvFactory, TrainConfig, checkpoint_config, evaluate, train
+from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners
+from sb3_tsc.runner.monitor import SUMMARY_KEY, episode_seed
+
+FAKE = EnvFactory(env_class=FakeSignalEnv, warmup_controller=None)
+STEPS = 20
+
+
+def config(**changes) -> TrainConfig:
+    settings = dict(
+        scheme="idql",
+        episodes=3,
+        seed=4,
+        save_replay_buffers=True,
+        env={"episode_s": 400.0},
+        learner={"learning_starts": 4, "train_freq": 2, "batch_size": 4, "buffer_size": 200, "target_update_interval": 10, "n_steps": 2},
+    )
+    return TrainConfig().with_overrides(**{**settings, **changes})
+
+
+def rows(run: Path) -> list[dict[str, str]]:
+    with (run / "episodes.csv").open() as f:
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
+
+
+def buffers(run: Path) -> dict:
+    out = {}
+    for path in sorted((latest_checkpoint(run) / "buffers").glob("*.pkl")):
+        with path.open("rb") as f:
+            out[path.stem] = pickle.load(f)
+    return out
+
+
+def weights(run: Path, spaces: dict) -> dict[str, list[th.Tensor]]:
+    return {a: [p.detach().clone() for p in m.q_net.parameters()] for a, m in load_learners(latest_checkpoint(run), spaces, load_buffers=False).items()}
+
+
+def fake_spaces(cfg: TrainConfig, tmp_path: Path) -> dict:
+    return FAKE.training(cfg, tmp_path).spaces()
+
+
+def test_lockstep_counts_seeds_and_schedules(tmp_path):
+    run = tmp_path / "run"
+    summaries = train(config(), run, progress=False, echo=False, factory=FAKE)
+    table = rows(run)
+    assert [r["episode"] for r in table] == ["0", "1", "2"]
+    assert [int(r["global_step"]) for r in table] == [20, 40, 60]
+    for r, k in zip(table, range(3)):
+        assert float(r["epsilon"]) == pytest.approx(0.995 ** (STEPS * (k + 1)))
+        assert int(r["sumo_seed"]) == int(np.random.default_rng(episode_seed(4, k)).integers(0, 2**31 - 1))
+    assert [s["episode"] for s in summaries] == [0, 1, 2]
+    models = load_learners(latest_checkpoint(run), fake_spaces(config(), tmp_path), load_buffers=False)
+    # t = 4, 6, ..., 60: 29 learning steps of 60 transitions
+    assert {m.num_timesteps for m in models.values()} == {60}
+    assert {m.learning_steps for m in models.values()} == {29}
+    assert (latest_checkpoint(run)).name == "episode-0003"
+
+
+def test_each_agent_stores_its_own_transitions_in_order(tmp_path):
+    run = tmp_path / "run"
+    train(config(), run, progress=False, echo=False, factory=FAKE)
+    stored = buffers(run)
+    reward_total = 0.0
+    for k, agent in enumerate(AGENTS):
+        buf = stored[agent]
+        assert buf.size() == 3 * STEPS
+        for p in range(3 * STEPS):
+            step = p % STEPS
+            action = int(buf.actions[p, 0, 0])
+            assert buf.observations[p, 0, 0] == step % 2 and buf.observations[p, 0, 1] == pytest.approx(k / 2)
+            assert buf.rewards[p, 0] == float(action == target_action(step, k))  # the reward of this agent's own action
+            assert buf.next_observations[p, 0, 2] == buf.rewards[p, 0]
+            assert bool(buf.dones[p, 0]) == (step == STEPS - 1) and bool(buf.timeouts[p, 0]) == (step == STEPS - 1)
+            if step < STEPS - 1:
+                np.testing.assert_array_equal(buf.observations[p + 1, 0], buf.next_observations[p, 0])
+        reward_total += float(buf.rewards[: 3 * STEPS, 0].sum())
+    assert sum(float(r["reward_sum"]) for r in rows(run)) == pytest.approx(reward_total)
+
+
+def test_rewards_are_scaled_for_the_learners_only(tmp_path):
+    run = tmp_path / "run"
+    train(config(reward_scale=0.5), run, progress=False, echo=False, factory=FAKE)
+    stored = sum(float(b.rewards[: 3 * STEPS, 0].sum()) for b in buffers(run).values())
+    logged = sum(float(r["reward_sum"]) for r in rows(run))
+    assert logged > 0 and stored == pytest.approx(0.5 * logged)
+
+
+class CrashingEnv(FakeSignalEnv):
+    """Fails in the middle of the third episode, as a killed simulation would."""
+
+    def step(self, actions):
+        self.total_steps = getattr(self, "total_steps", 0) + 1
+        if self.total_steps == 2 * STEPS + 7:
+            raise RuntimeError("simulated crash")
+        return super().step(actions)
+
+
+def test_resume_after_a_crash_continues_exactly(tmp_path):
+    straight, crashed = tmp_path / "straight", tmp_path / "crashed"
+    train(config(), straight, progress=False, echo=False, factory=FAKE)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        train(config(), crashed, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
+    assert latest_checkpoint(crashed).name == "episode-0002" and len(rows(crashed)) == 2
+    train(None, crashed, resume=True, progress=False, echo=False, factory=FAKE)
+    assert rows(straight) == rows(crashed)
+    spaces = fake_spaces(config(), tmp_path)
+    a, b = weights(straight, spaces), weights(crashed, spaces)
+    assert all(torch_equal(x, y) for agent in a for x, y in zip(a[agent], b[agent]))
+
+
+def torch_equal(x: th.Tensor, y: th.Tensor) -> bool:
+    return bool(th.equal(x, y))
+
+
+def test_learner_factory_is_called_once_per_agent_with_its_seed(tmp_path):
+    calls = []
+
+    def recording_factory(obs_space, act_space, learner, seed, beta_steps):
+        calls.append((obs_space.shape, act_space.n, seed, beta_steps))
+        return make_learner(obs_space, act_space, learner, seed, beta_steps)
+
+    cfg = config(episodes=1, scheme="s2rl")
+    train(cfg, tmp_path / "run", progress=False, echo=False, factory=FAKE, learner_factory=recording_factory)
+    # S2RL: own 3 values plus 3 per neighbour (a: b; b: a, c; c: b)
+    assert calls == [((6,), 2, cfg.learner_seed(0), 10), ((9,), 2, cfg.learner_seed(1), 10), ((6,), 2, cfg.learner_seed(2), 10)]
+
+
+def test_shared_mode_logs_and_checkpoints_between_episodes(tmp_path):
+    run = tmp_path / "shared"
+    cfg = config(learners="shared", agent_id_feature=True, scheme="s2r2l", episodes=2)
+    summaries = train(cfg, run, progress=False, echo=False, factory=FAKE)
+    table = rows(run)
+    assert [int(r["global_step"]) for r in table] == [20, 40]
+    assert [float(r["epsilon"]) for r in table] == pytest.approx([0.995**20, 0.995**40])
+    assert [s["episode"] for s in summaries] == [0, 1]
+    ckpt = latest_checkpoint(run)
+    assert ckpt.name == "episode-0002" and [p.name for p in (ckpt / "learners").iterdir()] == ["shared.zip"]
+    with (ckpt / "buffers" / "shared.pkl").open("rb") as f:
+        shared = pickle.load(f)
+    # the checkpoint holds every transition of both episodes, the last one included
+    assert [b.size() for b in shared.buffers] == [2 * STEPS] * 3
+    with (ckpt / "runner_state.pkl").open("rb") as f:
+        assert pickle.load(f)["global_step"] == 40
+
+
+def test_evaluation_of_a_checkpoint_on_the_fake_env(tmp_path):
+    run = tmp_path / "run"
+    train(config(episodes=1), run, progress=False, echo=False, factory=FAKE)
+    evaluation = checkpoint_config(run, env={"episode_s": 350.0, "seed": 2})
+    assert evaluation.env.episode_s == 350.0 and evaluation.env.seed == 2 and evaluation.name == "idql"
+    summary = evaluate(evaluation, tmp_path / "eval", progress=False, factory=FAKE)
+    assert summary["controller"] == "idql" and summary["control_steps"] == 10
+
+
+def test_factory_layers_and_summary_in_infos(tmp_path):
+    stack = FAKE.training(config(reward_scale=0.5, scheme="s2r2l"), tmp_path)
+    assert stack.monitor.env is stack.scheme and stack.scheme.unwrapped is stack.base
+    assert stack.top is not stack.monitor  # SuperSuit's reward_lambda_v0 above the monitor
+    assert FAKE.training(config(), tmp_path).top.__class__.__name__ == "EpisodeMonitor"  # scale 1: nothing above it
+    obs, _ = stack.top.reset()
+    for step in range(STEPS):
+        obs, rewards, _terms, truncs, infos = stack.top.step({a: 0 for a in AGENTS})
+        assert all(SUMMARY_KEY in i for i in infos.values()) == (step == STEPS - 1)
+    summary = infos["a"][SUMMARY_KEY]
+    assert summary["episode"] == 0 and summary["control_steps"] == STEPS
