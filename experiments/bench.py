@@ -1,5 +1,8 @@
 """Where the wall time goes, how it grows with the network, and what parallel processes buy.
 
+(One script of about 430 lines on purpose: each section's measurements sit beside the table it
+prints, and each measurement is a module-level function so a spawned process can run it.)
+
     python experiments/bench.py [--seconds 3600] [--skip SECTION ...]
 
 One invocation prints four sections (each measurement in its own fresh process, so its peak
@@ -112,10 +115,76 @@ def thesis_config(seconds: float, seed: int):
 # -- one measurement per process -------------------------------------------------------------------
 
 
-def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> dict[str, float]:
-    """Child process: one mode on one network; wall time, SUMO step time, peak RSS."""
+def run_sumo_alone(network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
+    """SUMO with the network's own programs, nothing but ``simulationStep``: (wall s, steps)."""
     import numpy as np
 
+    from sb3_tsc.env import EnvConfig
+    from sb3_tsc.env.simulation import Simulation
+    from sb3_tsc.runner import make_env
+
+    config = EnvConfig(episode_s=seconds, seed=seed)
+    env = make_env(scenario_of(network), config, work_dir=work_dir / "sumo-alone", tripinfo=False)
+    sim = Simulation("libsumo")
+    sumo_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))  # the seed env.reset(seed) gives SUMO
+    t0 = time.perf_counter()
+    api = sim.start(env.sumo_command_args(sumo_seed))
+    t, steps = 0.0, 0
+    while t < seconds:
+        t += config.timing.control_step_s
+        api.simulationStep(t)
+        steps += 1
+    wall = time.perf_counter() - t0
+    sim.close()
+    return wall, steps
+
+
+def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
+    """One env episode under Max Pressure or random actions: (wall s, control steps)."""
+    from sb3_tsc.controllers import MaxPressure
+    from sb3_tsc.env import EnvConfig
+    from sb3_tsc.runner import make_env
+
+    env = make_env(scenario_of(network), EnvConfig(episode_s=seconds, seed=seed), work_dir=work_dir / mode, tripinfo=False)
+    mp_controller = MaxPressure()
+    t0 = time.perf_counter()
+    env.reset(seed=seed)
+    steps = 0
+    while env.agents:
+        if mode == "random":
+            actions = {a: int(env.action_space(a).sample()) for a in env.agents}
+        else:
+            actions = mp_controller.act(env)
+        env.step(actions)
+        steps += 1
+    wall = time.perf_counter() - t0
+    env.close()
+    return wall, steps
+
+
+def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
+    """One S2R2L training episode, thesis config: (wall s, control steps)."""
+    from sb3_tsc.runner import train
+
+    config = thesis_config(seconds, seed)
+    scenario = scenario_of(network, "train") if network["kind"] == "grid" else scenario_of(network)
+    t0 = time.perf_counter()
+    train(config, work_dir / "training", progress=False, echo=False, scenario=scenario)
+    return time.perf_counter() - t0, config.control_steps_per_episode
+
+
+def run_evaluation(network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
+    """Greedy evaluation of the learners ``run_training`` produced: (wall s, control steps)."""
+    from sb3_tsc.runner import checkpoint_config, evaluate
+
+    t0 = time.perf_counter()
+    config = checkpoint_config(work_dir / "training", scenario=scenario_of(network), env={"episode_s": seconds, "seed": seed})
+    summary = evaluate(config, work_dir / "evaluation", progress=False, overwrite=True)
+    return time.perf_counter() - t0, summary["control_steps"]
+
+
+def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> dict[str, float]:
+    """Child process: one mode on one network; wall time, SUMO step time, peak RSS."""
     if mode in ("training", "evaluation"):
         import torch
 
@@ -126,60 +195,16 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         import sb3_tsc.runner.checkpoint  # noqa: F401
         import sb3_tsc.runner.evaluation  # noqa: F401
         import sb3_tsc.runner.training  # noqa: F401
-    from sb3_tsc.controllers import MaxPressure
-    from sb3_tsc.env import EnvConfig
-    from sb3_tsc.env.simulation import Simulation
-    from sb3_tsc.runner import make_env
-
     timers = time_sumo_steps()
     work_dir = Path(work)
-    config = EnvConfig(episode_s=seconds, seed=seed)
-    steps = 0
     if mode == "sumo":
-        env = make_env(scenario_of(network), config, work_dir=work_dir / "sumo-alone", tripinfo=False)
-        sim = Simulation("libsumo")
-        sumo_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))  # the seed env.reset(seed) gives SUMO
-        t0 = time.perf_counter()
-        api = sim.start(env.sumo_command_args(sumo_seed))
-        t = 0.0
-        while t < seconds:
-            t += config.timing.control_step_s
-            api.simulationStep(t)
-            steps += 1
-        wall = time.perf_counter() - t0
-        sim.close()
+        wall, steps = run_sumo_alone(network, seconds, seed, work_dir)
     elif mode in ("max-pressure", "random"):
-        env = make_env(scenario_of(network), config, work_dir=work_dir / mode, tripinfo=False)
-        mp_controller = MaxPressure()
-        t0 = time.perf_counter()
-        env.reset(seed=seed)
-        while env.agents:
-            if mode == "random":
-                actions = {a: int(env.action_space(a).sample()) for a in env.agents}
-            else:
-                actions = mp_controller.act(env)
-            env.step(actions)
-            steps += 1
-        wall = time.perf_counter() - t0
-        env.close()
+        wall, steps = run_env(mode, network, seconds, seed, work_dir)
     elif mode == "training":
-        from sb3_tsc.runner import train
-
-        config_t = thesis_config(seconds, seed)
-        demand = "train" if network["kind"] == "grid" else None
-        scenario = scenario_of(network, demand) if demand else scenario_of(network)
-        t0 = time.perf_counter()
-        train(config_t, work_dir / "training", progress=False, echo=False, scenario=scenario)
-        wall = time.perf_counter() - t0
-        steps = config_t.control_steps_per_episode
+        wall, steps = run_training(network, seconds, seed, work_dir)
     elif mode == "evaluation":
-        from sb3_tsc.runner import checkpoint_config, evaluate
-
-        t0 = time.perf_counter()
-        config_e = checkpoint_config(work_dir / "training", scenario=scenario_of(network), env={"episode_s": seconds, "seed": seed})
-        summary = evaluate(config_e, work_dir / "evaluation", progress=False, overwrite=True)
-        wall = time.perf_counter() - t0
-        steps = summary["control_steps"]
+        wall, steps = run_evaluation(network, seconds, seed, work_dir)
     else:
         raise ValueError(mode)
     start_s = sum(t.start_s for t in timers)

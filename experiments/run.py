@@ -8,7 +8,8 @@
     python experiments/run.py compare --controllers max-pressure fixed-time
 
 The script parses arguments, builds one configuration and calls the runner; no algorithm lives
-here. Bad input prints one line naming the problem and exits with code 2.
+here. Bad input prints one line naming the problem and exits with code 2. (About 330 lines: the
+whole command line, five commands and their options, reads best in one file.)
 """
 
 from __future__ import annotations

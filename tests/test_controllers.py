@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage, make_controller
-from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, TrafficSignalEnv, read_traffic_lights
+from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, read_traffic_lights
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner import make_env
 from sb3_tsc.scenario import GridScenario

@@ -25,6 +25,16 @@ FAKE = EnvFactory(env_class=FakeSignalEnv, warmup_controller=None)
 STEPS = 20
 
 
+@pytest.fixture(scope="module", autouse=True)
+def loaded_libraries(tmp_path_factory):
+    """torch, SB3 and TensorBoard load once per process, so each test below times the runner alone."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    SummaryWriter(log_dir=str(tmp_path_factory.mktemp("tb"))).close()
+    env = FakeSignalEnv(None, None)
+    make_learner(env.observation_space("a"), env.action_space("a"), TrainConfig().learner, 0, 1)
+
+
 def config(**changes) -> TrainConfig:
     settings = dict(
         scheme="idql",

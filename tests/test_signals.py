@@ -7,7 +7,6 @@ import pytest
 from sb3_tsc.env.signals import SignalTiming, StageTimer, transition_states
 from sb3_tsc.errors import ConfigError
 
-
 # -- StageTimer ------------------------------------------------------------------------------------
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from sb3_tsc.errors import ConfigError
+from sb3_tsc.runner import EnvFactory, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint
 from sb3_tsc.runner.config import load_config
-from sb3_tsc.runner import EnvFactory, train
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROL_STEPS = 10  # 50 s after the 300 s warm-up

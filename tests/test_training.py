@@ -83,6 +83,50 @@ def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_conf
     assert summary["controller"] == scheme and summary["control_steps"] == 40
     assert config["env"]["timing"]["max_green_s"] == 40.0 and config["trained_episodes"] == 2
     assert config["scenario"]["demand"] == "test"
+    if (scheme, mode) == ("s2r2l", "independent"):
+        assert_pinned(run)  # last: it skips on other SUMO / torch versions
+
+
+# The run above as the code wrote it before its runner was reorganised (SUMO 1.28.0, torch 2.13.0
+# CPU): training is deterministic, so the same code path must give the same bytes.
+PINNED_VERSIONS = {"eclipse-sumo": "1.28.0", "torch": "2.13.0"}
+PINNED_WEIGHTS_SHA256 = "044337947b6622111ab1da9e6b302bcc1a1f3ef2f79064810e79d637566fa4de"
+PINNED_ROWS = [
+    {"episode": "0", "sumo_seed": "1639907278", "mean_avg_delay_s": "60.34705992822791", "mean_queue_veh": "248.4",
+     "mean_fuel_ml_s": "630.3185280434723", "throughput_veh_h": "6526.285714285714", "arrived": "1269", "dropped": "1936",
+     "backlog_end": "1253", "reward_sum": "-15055.716666666665", "epsilon": "0.6696478204705641", "global_step": "80"},
+    {"episode": "1", "sumo_seed": "1183472115", "mean_avg_delay_s": "79.57925428252187", "mean_queue_veh": "311.8375",
+     "mean_fuel_ml_s": "679.5441121650986", "throughput_veh_h": "5857.714285714285", "arrived": "1139", "dropped": "2132",
+     "backlog_end": "1269", "reward_sum": "-23950.749999999996", "epsilon": "0.44842820346097695", "global_step": "160"},
+]  # fmt: skip
+
+
+def weights_sha256(run: Path) -> str:
+    """SHA-256 over every learner's parameters (agents and tensors in order)."""
+    import hashlib
+    import io
+    import zipfile
+
+    import torch
+
+    digest = hashlib.sha256()
+    checkpoint = run / "checkpoints" / (run / "checkpoints" / "LATEST").read_text().strip()
+    for path in sorted((checkpoint / "learners").glob("*.zip")):
+        state = torch.load(io.BytesIO(zipfile.ZipFile(path).read("policy.pth")), weights_only=True)
+        for key, tensor in state.items():
+            digest.update(key.encode())
+            digest.update(tensor.numpy().tobytes())
+    return digest.hexdigest()
+
+
+def assert_pinned(run: Path) -> None:
+    from importlib.metadata import version
+
+    installed = {"eclipse-sumo": version("eclipse-sumo"), "torch": version("torch").split("+")[0]}
+    if installed != PINNED_VERSIONS:
+        pytest.skip(f"pinned outputs were recorded with {PINNED_VERSIONS}, not {installed}")
+    assert _strip(episodes_csv(run)) == PINNED_ROWS
+    assert weights_sha256(run) == PINNED_WEIGHTS_SHA256
 
 
 def _strip(rows):

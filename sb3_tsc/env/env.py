@@ -14,6 +14,10 @@ Reward of agent i: ``r_t = W_{t-1} - W_t`` where ``W_t`` is the waiting time acc
 i's detection zone by the vehicles there at step t (seconds below 0.1 m/s). The thesis writes
 the difference the other way round; with this sign more reward means less waiting. A vehicle
 that leaves the zone takes its waiting with it, so clearing a queue is rewarded.
+
+(About 350 lines: the ParallelEnv contract in one class. Sensing, the zones' waiting and the
+turning counts live in :mod:`~sb3_tsc.env.measurement`, :mod:`~sb3_tsc.env.zones` and
+:mod:`~sb3_tsc.env.turns`.)
 """
 
 from __future__ import annotations

@@ -108,58 +108,86 @@ def execute(
         Ray cluster address (``executor='ray'`` only; default: start a local Ray instance).
     """
     root = Path(absolute_root(root))
-    status: dict[str, str] = {}
-    pending: dict[str, RunSpec] = {}
-    for run in runs:
-        if run_status(root, run) == FINISHED:
-            status[run.key] = "skipped (finished)"
-        else:
-            pending[run.key] = run
-    total = len(pending)
-    if echo and status:
-        print(f"{len(status)} run(s) already finished, {total} to go", flush=True)
-    if not pending:
-        return status
-    done_count = 0
+    schedule = Schedule(runs, root, echo)
+    if not schedule.pending:
+        return schedule.status
     backend = make_backend(executor, workers, address)
-    running: dict[Any, RunSpec] = {}
-
-    def ready(run: RunSpec) -> bool:
-        return all(status.get(k) in ("finished", "skipped (finished)") for k in run.needs)
-
     try:
-        while pending or running:
-            # runs whose needs failed are skipped
-            for key, run in list(pending.items()):
-                if any(status.get(k, "").startswith(("failed", "skipped (needs")) for k in run.needs):
-                    status[key] = "skipped (needs a failed run)"
-                    del pending[key]
-                    done_count += 1
-                    if echo:
-                        print(f"[{done_count}/{total}] skipped {key}: it needs a failed run", flush=True)
-            for key, run in list(pending.items()):
-                if len(running) >= backend.workers:
-                    break
-                if ready(run):
-                    running[backend.submit(execute_run, run, str(root), str(configs_dir))] = run
-                    del pending[key]
-            if not running:
+        while schedule.pending or schedule.running:
+            schedule.skip_blocked()
+            schedule.submit_ready(backend, configs_dir)
+            if not schedule.running:
                 break
-            for handle in backend.wait(list(running)):
-                run = running.pop(handle)
-                done_count += 1
-                try:
-                    wall = backend.result(handle)
-                    status[run.key] = "finished"
-                    if echo:
-                        print(f"[{done_count}/{total}] finished {run.key} ({wall:.0f} s)", flush=True)
-                except Exception as exc:  # a failed run is reported; the others go on
-                    status[run.key] = f"failed: {exc}"
-                    marker = root / run.key
-                    marker.mkdir(parents=True, exist_ok=True)
-                    write_json(marker / "run.json", {"status": "failed", "kind": run.kind, "params": run.params, "error": "".join(traceback.format_exception_only(exc)).strip()})
-                    if echo:
-                        print(f"[{done_count}/{total}] FAILED {run.key}: {exc}", flush=True)
+            for handle in backend.wait(list(schedule.running)):
+                schedule.collect(backend, handle)
     finally:
         backend.close()
-    return status
+    return schedule.status
+
+
+class Schedule:
+    """Which runs are finished, waiting, running, failed or skipped; one line per change.
+
+    Parameters
+    ----------
+    runs:
+        The run set, in submission order.
+    root:
+        Results root (absolute).
+    echo:
+        Print one line per finished, failed or skipped run.
+    """
+
+    def __init__(self, runs: list[RunSpec], root: Path, echo: bool) -> None:
+        self.root = root
+        self.echo = echo
+        self.status: dict[str, str] = {}
+        self.pending: dict[str, RunSpec] = {}
+        self.running: dict[Any, RunSpec] = {}
+        for run in runs:
+            if run_status(root, run) == FINISHED:
+                self.status[run.key] = "skipped (finished)"
+            else:
+                self.pending[run.key] = run
+        self.total = len(self.pending)
+        self.done_count = 0
+        if echo and self.status:
+            print(f"{len(self.status)} run(s) already finished, {self.total} to go", flush=True)
+
+    def say(self, text: str) -> None:
+        if self.echo:
+            print(f"[{self.done_count}/{self.total}] {text}", flush=True)
+
+    def skip_blocked(self) -> None:
+        """Skip the runs that need a failed (or skipped) run."""
+        for key, run in list(self.pending.items()):
+            if any(self.status.get(k, "").startswith(("failed", "skipped (needs")) for k in run.needs):
+                self.status[key] = "skipped (needs a failed run)"
+                del self.pending[key]
+                self.done_count += 1
+                self.say(f"skipped {key}: it needs a failed run")
+
+    def submit_ready(self, backend: Any, configs_dir: str | Path) -> None:
+        """Start every run whose needs have finished, as long as the backend has a free worker."""
+        for key, run in list(self.pending.items()):
+            if len(self.running) >= backend.workers:
+                break
+            if all(self.status.get(k) in ("finished", "skipped (finished)") for k in run.needs):
+                self.running[backend.submit(execute_run, run, str(self.root), str(configs_dir))] = run
+                del self.pending[key]
+
+    def collect(self, backend: Any, handle: Any) -> None:
+        """Record a run that ended: finished, or failed (its ``run.json`` says why)."""
+        run = self.running.pop(handle)
+        self.done_count += 1
+        try:
+            wall = backend.result(handle)
+            self.status[run.key] = "finished"
+            self.say(f"finished {run.key} ({wall:.0f} s)")
+        except Exception as exc:  # a failed run is reported; the others go on
+            self.status[run.key] = f"failed: {exc}"
+            marker = self.root / run.key
+            marker.mkdir(parents=True, exist_ok=True)
+            error = "".join(traceback.format_exception_only(exc)).strip()
+            write_json(marker / "run.json", {"status": "failed", "kind": run.kind, "params": run.params, "error": error})
+            self.say(f"FAILED {run.key}: {exc}")

@@ -1,7 +1,8 @@
 """Tables (CSV and Markdown) and figures (PNG) of the reproduced experiments.
 
 Every figure's caption states the scale it was run at. Experiments with no finished runs are
-skipped, so the report can be written at any point of an interrupted sweep.
+skipped, so the report can be written at any point of an interrupted sweep. (About 400 lines:
+one section per experiment of thesis 5.6, each writing its tables and figures together.)
 """
 
 from __future__ import annotations

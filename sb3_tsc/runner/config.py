@@ -1,8 +1,8 @@
 """Run configurations: one typed object per run, validated once, saved as the run's ``config.json``.
 
 * :class:`TrainConfig`: a training run (read from a TOML file, see ``experiments/configs/``);
-* :class:`ScenarioConfig`: which scenario a run simulates (the built-in grid or your own files);
-* :class:`EvalConfig`: one recorded evaluation episode of a controller or of trained learners.
+* :class:`EvalConfig`: one recorded evaluation episode of a controller or of trained learners, on
+  a :class:`~sb3_tsc.scenario.ScenarioConfig` (the built-in grid or your own files).
 
 The command line takes its defaults from these classes, and ``reproduce`` builds the same objects.
 """
@@ -19,7 +19,7 @@ import numpy as np
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.learners.config import LearnerConfig
-from sb3_tsc.scenario import DemandSchedule, FileScenario, GridScenario, GridSpec, schedule_by_name
+from sb3_tsc.scenario import GridScenario, GridSpec, ScenarioConfig, schedule_by_name
 from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
 
 SHARED = "shared"
@@ -173,61 +173,6 @@ def load_config(path: str | Path) -> TrainConfig:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file '{path}' is not valid TOML ({exc})") from None
     return TrainConfig.from_dict(data)
-
-
-@dataclass(frozen=True)
-class ScenarioConfig:
-    """Which scenario a run simulates: the built-in grid with a demand, or your own SUMO files.
-
-    Parameters
-    ----------
-    rows, cols:
-        Built-in grid size (thesis: 4 x 4).
-    demand:
-        Built-in schedule of the grid: ``train`` or ``test``.
-    probabilities:
-        Your own schedule for the grid instead (per-second release probability of every OD
-        pair, one value per period of equal length).
-    net, routes, sumocfg:
-        Your own network and route files, or a ``.sumocfg``, instead of the grid.
-    """
-
-    rows: int = 4
-    cols: int = 4
-    demand: str = "test"
-    probabilities: tuple[float, ...] | None = None
-    net: str | None = None
-    routes: tuple[str, ...] = ()
-    sumocfg: str | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
-        if self.probabilities is not None:
-            object.__setattr__(self, "probabilities", tuple(float(p) for p in self.probabilities))
-        if self.routes and not (self.net or self.sumocfg):
-            raise ConfigError("--routes needs --net; give the network the routes belong to")
-
-    @property
-    def uses_files(self) -> bool:
-        return bool(self.net or self.sumocfg)
-
-    def build(self) -> GridScenario | FileScenario:
-        """The scenario object (files are checked here)."""
-        if self.uses_files:
-            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg)
-        demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
-        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["routes"] = list(self.routes)
-        d["probabilities"] = list(self.probabilities) if self.probabilities is not None else None
-        return d
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "ScenarioConfig":
-        reject_unknown_keys({f.name for f in fields(cls)}, data, "scenario")
-        return cls(**data)
 
 
 CONTROLLER_NAMES = ("max-pressure", "fixed-time", "random")

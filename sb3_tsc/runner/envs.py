@@ -25,8 +25,9 @@ from pettingzoo import ParallelEnv
 
 from sb3_tsc.controllers import MaxPressure
 from sb3_tsc.env import EnvConfig, TrafficSignalEnv
-from sb3_tsc.runner.config import SHARED, ScenarioConfig, TrainConfig
+from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.monitor import EpisodeMonitor
+from sb3_tsc.scenario import ScenarioConfig
 from sb3_tsc.wrappers import apply_scheme
 
 

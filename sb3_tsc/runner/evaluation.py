@@ -15,8 +15,9 @@ from sb3_tsc import __version__
 from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import EpisodeRecorder, trip_statistics, write_json
-from sb3_tsc.runner.config import SHARED, EvalConfig, ScenarioConfig, TrainConfig
+from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.scenario import ScenarioConfig
 
 
 def prepare_out_dir(out_dir: str | Path, overwrite: bool = False) -> Path:

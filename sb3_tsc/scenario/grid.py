@@ -14,9 +14,9 @@ stay unique. Edges are named ``<from>_<to>``.
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
-import json
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.sumo_tools import run_tool

@@ -1,0 +1,66 @@
+"""Which scenario a run simulates, as a plain configuration that is saved with the run."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
+from sb3_tsc.scenario.grid import GridSpec
+from sb3_tsc.scenario.inputs import FileScenario, GridScenario
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """Which scenario a run simulates: the built-in grid with a demand, or your own SUMO files.
+
+    Parameters
+    ----------
+    rows, cols:
+        Built-in grid size (thesis: 4 x 4).
+    demand:
+        Built-in schedule of the grid: ``train`` or ``test``.
+    probabilities:
+        Your own schedule for the grid instead (per-second release probability of every OD
+        pair, one value per period of equal length).
+    net, routes, sumocfg:
+        Your own network and route files, or a ``.sumocfg``, instead of the grid.
+    """
+
+    rows: int = 4
+    cols: int = 4
+    demand: str = "test"
+    probabilities: tuple[float, ...] | None = None
+    net: str | None = None
+    routes: tuple[str, ...] = ()
+    sumocfg: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
+        if self.probabilities is not None:
+            object.__setattr__(self, "probabilities", tuple(float(p) for p in self.probabilities))
+        if self.routes and not (self.net or self.sumocfg):
+            raise ConfigError("--routes needs --net; give the network the routes belong to")
+
+    @property
+    def uses_files(self) -> bool:
+        return bool(self.net or self.sumocfg)
+
+    def build(self) -> GridScenario | FileScenario:
+        """The scenario object (files are checked here)."""
+        if self.uses_files:
+            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg)
+        demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
+        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["routes"] = list(self.routes)
+        d["probabilities"] = list(self.probabilities) if self.probabilities is not None else None
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "ScenarioConfig":
+        reject_unknown_keys({f.name for f in fields(cls)}, data, "scenario")
+        return cls(**data)

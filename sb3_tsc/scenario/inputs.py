@@ -1,0 +1,142 @@
+"""The SUMO input files of a run: the built-in grid with its demand, or a user's own files."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from sb3_tsc.errors import ScenarioError
+from sb3_tsc.scenario.demand import TEST_SCHEDULE, DemandSchedule, VehicleSpec, write_demand
+from sb3_tsc.scenario.grid import GridSpec, build_grid
+from sb3_tsc.sumo_tools import check_sumo_xml
+
+
+@dataclass
+class SumoInputs:
+    """Files and options handed to SUMO."""
+
+    net_file: Path
+    route_files: list[Path] = field(default_factory=list)
+    additional_files: list[Path] = field(default_factory=list)
+    sumocfg: Path | None = None
+    extra_args: list[str] = field(default_factory=list)
+
+    def command_args(self) -> list[str]:
+        if self.sumocfg is not None:
+            args = ["-c", str(self.sumocfg)]
+        else:
+            args = ["-n", str(self.net_file)]
+            if self.route_files:
+                args += ["-r", ",".join(str(p) for p in self.route_files)]
+            if self.additional_files:
+                args += ["-a", ",".join(str(p) for p in self.additional_files)]
+        return args + list(self.extra_args)
+
+
+@dataclass
+class GridScenario:
+    """The thesis grid with its random-trip demand.
+
+    Parameters
+    ----------
+    spec:
+        Grid geometry.
+    demand:
+        Demand schedule (``TRAIN_SCHEDULE``, ``TEST_SCHEDULE`` or your own).
+    vehicle:
+        Vehicle type.
+    """
+
+    spec: GridSpec = field(default_factory=GridSpec)
+    demand: DemandSchedule = TEST_SCHEDULE
+    vehicle: VehicleSpec = field(default_factory=VehicleSpec)
+
+    def materialise(self, folder: str | Path, episode_s: float) -> SumoInputs:
+        """Build the network and write the demand for an episode of ``episode_s`` seconds."""
+        folder = Path(folder)
+        net = build_grid(self.spec, folder)
+        routes = write_demand(self.spec, self.demand, episode_s, folder / f"{self.demand.name}.rou.xml", self.vehicle)
+        # Flows give only origin and destination: a rerouting device on every vehicle routes it by
+        # current travel time when it departs (thesis 5.2); no rerouting on the way.
+        extra = [
+            "--device.rerouting.probability", "1",
+            "--device.rerouting.period", "0",
+        ]
+        return SumoInputs(net_file=net, route_files=[routes], extra_args=extra)
+
+    def describe(self) -> dict:
+        return {
+            "kind": "grid",
+            "rows": self.spec.rows,
+            "cols": self.spec.cols,
+            "block_m": self.spec.block_m,
+            "speed_limit_kmh": self.spec.speed_limit_kmh,
+            "lanes": self.spec.lanes,
+            "demand": self.demand.name,
+            "probabilities": list(self.demand.probabilities),
+            "vehicle": {
+                "length_m": self.vehicle.length_m,
+                "min_gap_m": self.vehicle.min_gap_m,
+                "emission_class": self.vehicle.emission_class,
+            },
+        }
+
+
+@dataclass
+class FileScenario:
+    """A user's SUMO scenario: a network plus route files, or a ``.sumocfg``.
+
+    Parameters
+    ----------
+    net_file:
+        ``.net.xml`` (optional when ``sumocfg`` names one).
+    route_files:
+        Route or trip files.
+    sumocfg:
+        A SUMO configuration; its network and routes are used, and its other options kept.
+    """
+
+    net_file: str | Path | None = None
+    route_files: list[str | Path] = field(default_factory=list)
+    sumocfg: str | Path | None = None
+
+    def __post_init__(self) -> None:
+        if self.sumocfg is not None:
+            cfg = Path(self.sumocfg)
+            check_sumo_xml(cfg, ("configuration", "sumoConfiguration"), "SUMO configuration")
+            if self.net_file is None:
+                self.net_file = _cfg_value(cfg, "net-file")
+                if self.net_file is None:
+                    raise ScenarioError(f"configuration '{cfg}' names no net-file; add one or pass --net")
+        if self.net_file is None:
+            raise ScenarioError("no network given; pass a .net.xml file or a .sumocfg")
+        check_sumo_xml(Path(self.net_file), ("net",), "network file")
+        for route in self.route_files:
+            check_sumo_xml(Path(route), ("routes",), "route file")
+
+    def materialise(self, folder: str | Path, episode_s: float) -> SumoInputs:
+        return SumoInputs(
+            net_file=Path(self.net_file),
+            route_files=[Path(p) for p in self.route_files],
+            sumocfg=Path(self.sumocfg) if self.sumocfg else None,
+        )
+
+    def describe(self) -> dict:
+        return {
+            "kind": "files",
+            "net_file": str(self.net_file),
+            "route_files": [str(p) for p in self.route_files],
+            "sumocfg": str(self.sumocfg) if self.sumocfg else None,
+        }
+
+
+def _cfg_value(cfg: Path, key: str) -> Path | None:
+    root = ET.parse(cfg).getroot()
+    for elem in root.iter(key):
+        value = elem.get("value")
+        if value:
+            first = value.split(",")[0].strip()
+            path = Path(first)
+            return path if path.is_absolute() else (cfg.parent / path)
+    return None
