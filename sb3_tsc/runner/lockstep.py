@@ -29,6 +29,7 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import BatchedGreedy, LockstepLearner, PrioritizedDQN, make_learner
 from sb3_tsc.runner.checkpoint import load_learners, restore_random_states, save_checkpoint
 from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.progress import EpisodeBar, episode_line
@@ -132,34 +133,24 @@ def run_round(sims, lockstep: Lockstep, episodes: list[int], bar: EpisodeBar) ->
         obs, actions = next_obs, next_actions
 
 
-def train_lockstep(
-    config: TrainConfig,
-    run_dir: Path,
-    state: dict | None,
-    checkpoint: Path | None,
-    progress: bool,
-    echo: bool,
-    scenario: Any,
-    factory: EnvFactory,
-    learner_factory: LearnerFactory = make_learner,
-) -> list[dict[str, Any]]:
-    """Train independent learners from episode ``state['episodes_done']`` (0 when fresh)."""
+def train_lockstep(run: TrainingRun, learner_factory: LearnerFactory = make_learner) -> list[dict[str, Any]]:
+    """Train independent learners from the run's next episode."""
+    config = run.config
     k_sims = config.sim_workers
-    first_episode = state["episodes_done"] if state else 0
-    if first_episode % k_sims:
-        raise ConfigError(f"the checkpoint is at episode {first_episode}, not a multiple of sim_workers={k_sims}")
-    sims = open_simulations(config, run_dir, scenario, factory)
+    if run.first_episode % k_sims:
+        raise ConfigError(f"the checkpoint is at episode {run.first_episode}, not a multiple of sim_workers={k_sims}")
+    sims = open_simulations(config, run.run_dir, run.scenario, run.factory)
     summaries: list[dict[str, Any]] = []
     logger = None
     try:
-        learners, global_step = build_learners(config, sims.spaces(), state, checkpoint, learner_factory)
-        logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
-        lockstep = Lockstep(config, run_dir, learners, logger, global_step)
-        for first in range(first_episode, config.episodes, k_sims):
+        learners, global_step = build_learners(config, sims.spaces(), run.state, run.checkpoint, learner_factory)
+        logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
+        lockstep = Lockstep(config, run.run_dir, learners, logger, global_step)
+        for first in range(run.first_episode, config.episodes, k_sims):
             started = time.perf_counter()
-            with EpisodeBar(progress, config, first, workers=k_sims) as bar:
+            with EpisodeBar(run.progress, config, first, workers=k_sims) as bar:
                 steps = run_round(sims, lockstep, list(range(first, first + k_sims)), bar)
-            summaries += lockstep.end_episodes(steps, first + k_sims, time.perf_counter() - started, echo)
+            summaries += lockstep.end_episodes(steps, first + k_sims, time.perf_counter() - started, run.echo)
     finally:
         if logger is not None:
             logger.close()

@@ -21,7 +21,8 @@ from stable_baselines3.common.utils import set_random_seed
 from sb3_tsc.learners import PrioritizedDQN
 from sb3_tsc.runner.checkpoint import random_states, restore_random_states, save_checkpoint
 from sb3_tsc.runner.config import SHARED, TrainConfig
-from sb3_tsc.runner.envs import EnvFactory, shared_vec_env
+from sb3_tsc.runner.context import TrainingRun
+from sb3_tsc.runner.envs import shared_vec_env
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.monitor import episode_summary
 from sb3_tsc.runner.progress import episode_line
@@ -152,28 +153,19 @@ class EpisodeCallback(BaseCallback):
             print(episode_line(summary, self.config, saved), flush=True)
 
 
-def train_shared(
-    config: TrainConfig,
-    run_dir: Path,
-    state: dict | None,
-    checkpoint: Path | None,
-    progress: bool,
-    echo: bool,
-    scenario: Any,
-    factory: EnvFactory,
-) -> list[dict[str, Any]]:
-    """Train the shared learner from episode ``state['episodes_done']`` (0 when fresh)."""
-    first_episode = state["episodes_done"] if state else 0
-    stack = factory.training(config, run_dir, scenario, first_episode)
+def train_shared(run: TrainingRun) -> list[dict[str, Any]]:
+    """Train the shared learner from the run's next episode."""
+    config = run.config
+    stack = run.factory.training(config, run.run_dir, run.scenario, run.first_episode)
     agents = list(stack.base.possible_agents)
     vec = shared_vec_env(stack.top, config.agent_id_feature)
-    model, global_step = shared_model(config, vec, len(agents), state, checkpoint)
-    logger = RunLogger(run_dir, first_episode, purge_step=global_step if checkpoint is not None else None)
-    callback = EpisodeCallback(config, run_dir, logger, global_step, first_episode, agents, echo)
-    remaining = (config.episodes - first_episode) * config.control_steps_per_episode * len(agents)
+    model, global_step = shared_model(config, vec, len(agents), run.state, run.checkpoint)
+    logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
+    callback = EpisodeCallback(config, run.run_dir, logger, global_step, run.first_episode, agents, run.echo)
+    remaining = (config.episodes - run.first_episode) * config.control_steps_per_episode * len(agents)
     try:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=checkpoint is None, progress_bar=progress)
+            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=run.checkpoint is None, progress_bar=run.progress)
     finally:
         logger.close()
         vec.close()

@@ -20,6 +20,7 @@ from sb3_tsc.learners import make_learner
 from sb3_tsc.metrics import write_json
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.lockstep import LearnerFactory, train_lockstep
 from sb3_tsc.runner.shared import train_shared
@@ -84,7 +85,7 @@ def train(
     config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
     th.set_num_threads(config.torch_threads)
     write_json(run_dir / "config.json", {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps})
-    factory = factory or EnvFactory()
+    run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
     if config.learners == SHARED:
-        return train_shared(config, run_dir, state, checkpoint, progress, echo, scenario, factory)
-    return train_lockstep(config, run_dir, state, checkpoint, progress, echo, scenario, factory, learner_factory)
+        return train_shared(run)
+    return train_lockstep(run, learner_factory)
