@@ -54,7 +54,7 @@ def test_all_is_ordered_and_deduplicated(plan):
     scale = scale_from_plan(plan, "reduced")
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
-    assert len(keys) == len(set(keys)) == 69
+    assert len(keys) == len(set(keys)) == 93  # 69 of section 5.6 and 24 of the demand calibration
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:
@@ -136,3 +136,31 @@ def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
     assert "FAILED training/no-such-config/s2r2l/seed0" in proc.stdout
     assert "skipped testing/no-such-config/s2r2l/seed0" in proc.stdout
     assert (out / "testing" / "controllers" / "max-pressure" / "seed0" / "summary.json").is_file()
+
+
+def test_calibration_runs_and_the_rule_of_choice_by_hand(tmp_path, plan):
+    import json
+
+    from sb3_tsc.reproduce.calibration import report_calibration
+
+    quick = scale_from_plan(plan, "quick")
+    runs = plan_runs(["calibration"], quick, plan)
+    assert len(runs) == 8 and {r.params["seconds"] for r in runs} == {600.0}
+    assert {(r.params["reading"], r.params["demand_scale"]) for r in runs} >= {("per_pair", 1.0), ("per_origin", 2.0)}
+    assert all(r.kind == "controller" and r.params["controller"] == "max-pressure" and r.params["demand"] == "test" for r in runs)
+    small = {"calibration": {"readings": {"per_pair": [1.0], "per_origin": [2.0]}, "episode_s": {"quick": 600.0}}}
+    for key, queue, fuel in (("per_pair/x1", 250.0, 692.0), ("per_origin/x2", 180.0, 400.0)):
+        folder = tmp_path / "calibration" / key / "seed0"
+        folder.mkdir(parents=True)
+        summary = {"mean_queue_veh": queue, "mean_fuel_ml_s": fuel, "mean_avg_delay_s": 90.0, "loaded": 100, "departed": 80, "dropped": 20, "intersections": {}}
+        (folder / "summary.json").write_text(json.dumps(summary))
+    report_calibration(tmp_path, quick, small)
+    with (tmp_path / "calibration" / "summary.csv").open() as f:
+        import csv
+
+        rows = {r["reading"]: r for r in csv.DictReader(f)}
+    # |250 / 171.4 - 1| + |692 / 403.7 - 1| = 0.4586 + 0.7142; |180 / 171.4 - 1| + |400 / 403.7 - 1| = 0.0502 + 0.0092 (csv: 4 decimals)
+    assert float(rows["per_pair"]["distance"]) == pytest.approx(1.1728, abs=1e-4)
+    assert float(rows["per_origin"]["distance"]) == pytest.approx(0.0593, abs=1e-4)
+    assert float(rows["per_origin"]["dropped_share"]) == pytest.approx(0.2)
+    assert "**per_origin x2**" in (tmp_path / "calibration" / "summary.md").read_text()

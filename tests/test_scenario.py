@@ -438,3 +438,42 @@ def test_small_grid_keeps_compact_names():
 def test_bad_grid_spec_raises(kwargs):
     with pytest.raises(ConfigError):
         GridSpec(**kwargs)
+
+
+def _origin_rates(path) -> dict[str, float]:
+    """Vehicles per second each origin asks for in a one-period route file (sum of its flows)."""
+    rates: dict[str, float] = defaultdict(float)
+    for flow in ET.parse(path).getroot().iter("flow"):
+        rates[flow.get("id").split("-")[0]] += float(flow.get("probability"))
+    return dict(rates)
+
+
+def test_demand_readings_rates_by_hand(tmp_path):
+    # Table 1 on 4 x 4: origin In0r reaches 9 - r exits, In1c reaches 9 - c (8, 7, 6, 5), 52 pairs.
+    literal = _origin_rates(write_demand(GridSpec(), DemandSchedule("t", (0.25,)), 100, tmp_path / "a.rou.xml"))
+    assert literal == pytest.approx({"In01": 2.0, "In02": 1.75, "In03": 1.5, "In04": 1.25, "In11": 2.0, "In12": 1.75, "In13": 1.5, "In14": 1.25})
+    assert sum(literal.values()) == pytest.approx(13.0)  # 52 x 0.25 veh/s
+    scaled = _origin_rates(write_demand(GridSpec(), DemandSchedule("t", (0.25,), scale=0.3), 100, tmp_path / "b.rou.xml"))
+    assert scaled["In01"] == pytest.approx(0.6) and sum(scaled.values()) == pytest.approx(3.9)  # 52 x 0.075
+    per_origin = DemandSchedule("t", (0.25,), reading="per_origin", scale=2.0)
+    rates = _origin_rates(write_demand(GridSpec(), per_origin, 100, tmp_path / "c.rou.xml"))
+    assert rates == pytest.approx({o: 0.5 for o in literal})  # 8 origins x 0.5 veh/s
+    pairs = per_origin.pair_probabilities(GridSpec(), 0.25)
+    assert pairs[("In01", "Out01")] == pytest.approx(0.5 / 8) and pairs[("In04", "Out04")] == pytest.approx(0.5 / 5)
+
+
+def test_literal_reading_writes_the_flows_it_always_wrote(tmp_path):
+    default = write_demand(GridSpec(), TEST_SCHEDULE, 2000, tmp_path / "a.rou.xml").read_text()
+    explicit = write_demand(GridSpec(), DemandSchedule("test", TEST_SCHEDULE.probabilities, "per_pair", 1.0), 2000, tmp_path / "b.rou.xml")
+    assert default == explicit.read_text()
+    assert 'probability="0.25"' in default
+
+
+def test_bad_demand_readings_are_config_errors():
+    with pytest.raises(ConfigError, match="unknown demand reading 'per_lane'"):
+        DemandSchedule("t", (0.1,), reading="per_lane")
+    with pytest.raises(ConfigError, match="above 1"):
+        DemandSchedule("t", (0.25,), scale=5.0)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ConfigError, match="not a positive number"):
+            DemandSchedule("t", (0.1,), scale=bad)

@@ -55,7 +55,8 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
     if run.kind == "evaluate":
         return checkpoint_config(root / p["checkpoint"], demand=p.get("demand", "test"), env=env, record_activations=p.get("record_activations", False))
     if run.kind == "controller":
-        return EvalConfig(env=EnvConfig.from_dict(env), scenario=ScenarioConfig(demand=p.get("demand", "test")), controller=p["controller"])
+        scenario = ScenarioConfig(demand=p.get("demand", "test"), reading=p.get("reading"), demand_scale=p.get("demand_scale"))
+        return EvalConfig(env=EnvConfig.from_dict(env), scenario=scenario, controller=p["controller"])
     raise ValueError(f"unknown run kind {run.kind!r}")
 
 

@@ -7,7 +7,6 @@ one section per experiment of thesis 5.6, each writing its tables and figures to
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.reproduce.calibration import report_calibration
 from sb3_tsc.reproduce.runsets import Scale
 from sb3_tsc.reproduce.tables import (
     METRICS,
@@ -24,10 +24,10 @@ from sb3_tsc.reproduce.tables import (
     mean_spread,
     read_episodes_csv,
     read_metrics_csv,
+    thesis_table,
     write_csv,
 )
 
-REFERENCE = Path(__file__).resolve().parents[2] / "experiments" / "reference"
 SCHEMES = ("idql", "s2rl", "s2r2l")
 CONTROLLERS = ("max-pressure", "fixed-time")
 SERIES = [("avg_delay_s", "average delay (s)"), ("queue_veh", "queued vehicles"), ("fuel_ml_s", "fuel rate (ml/s)")]
@@ -55,20 +55,6 @@ def _save(fig, title: str, caption: str, path: Path, dpi: int = 110) -> Path:
 
 def _seed_dirs(folder: Path) -> list[Path]:
     return sorted(p for p in Path(folder).glob("seed*") if p.is_dir())
-
-
-def _reference(name: str) -> dict[str, dict[str, str]]:
-    path = REFERENCE / name
-    if not path.is_file():
-        return {}
-    with path.open() as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return {}
-    key = "intersection" if "intersection" in rows[0] else None
-    if key:
-        return {r[key]: r for r in rows}
-    return {f"{r['controller']}@{float(r['max_green_s']):g}": r for r in rows}
 
 
 # -- testing (Figs. 18, 19; Tables 4, 5) ---------------------------------------------------------------
@@ -109,7 +95,7 @@ def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
                 continue
             cols = ["max-pressure", *[s for s in SCHEMES if s in groups]]
             rows = intersection_table({k: groups[k] for k in cols}, quantity)
-            ref = _reference(ref_file)
+            ref = thesis_table(ref_file)
             for row in rows:
                 r = ref.get(row["intersection"])
                 if r:
@@ -309,7 +295,7 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
 
 def report_sensitivity(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
     sec = plan.get("sensitivity", {})
-    ref = _reference("thesis_table6_max_green.csv")
+    ref = thesis_table("thesis_table6_max_green.csv")
     rows = []
     for config in sec.get("configs", []):
         for g in sec.get("max_green_s", []):
@@ -382,6 +368,7 @@ def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
 
 
 REPORTS = {
+    "calibration": report_calibration,
     "testing": report_testing,
     "training": report_training,
     "weights": report_weights,

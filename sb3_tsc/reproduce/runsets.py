@@ -15,7 +15,7 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError
 
-EXPERIMENTS = ("weights", "training", "testing", "sensitivity", "tsne")
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne")
 KINDS = ("train", "evaluate", "controller")
 
 
@@ -100,6 +100,28 @@ def _controller(key: str, name: str, scale: Scale, seed: int, **extra: Any) -> R
     return RunSpec(key, "controller", {"controller": name, "seconds": scale.eval_episode_s, "seed": seed, **extra})
 
 
+def calibration_key(reading: str, factor: float, seed: int) -> str:
+    return f"calibration/{reading}/x{factor:g}/seed{seed}"
+
+
+def calibration_episode_s(scale: Scale, plan: dict[str, Any]) -> float:
+    """Episode length of the calibration runs at ``scale`` (the plan names one per scale)."""
+    return float(plan.get("calibration", {}).get("episode_s", {}).get(scale.name, scale.eval_episode_s))
+
+
+def calibration_runs(scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
+    """Max Pressure on the test schedule for every reading and scale of ``plan['calibration']``."""
+    section = plan.get("calibration", {})
+    seconds = calibration_episode_s(scale, plan)
+    runs = []
+    for reading, factors in section.get("readings", {}).items():
+        for factor in factors:
+            for seed in _seeds(section, scale):
+                params = {"controller": "max-pressure", "seconds": seconds, "seed": seed, "demand": "test", "reading": reading, "demand_scale": float(factor)}
+                runs.append(RunSpec(calibration_key(reading, float(factor), seed), "controller", params))
+    return runs
+
+
 def training_key(config: str, scheme: str, seed: int) -> str:
     return f"training/{config}/{scheme}/seed{seed}"
 
@@ -111,7 +133,9 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
     sec = plan.get(name, {})
     runs: list[RunSpec] = []
     seeds = _seeds(sec, scale)
-    if name == "weights":
+    if name == "calibration":
+        runs += calibration_runs(scale, plan)
+    elif name == "weights":
         for config in sec["configs"]:
             for seed in seeds:
                 for n in sec["self_weights"]:
@@ -153,7 +177,7 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
 
 
 # "all" runs the scheme comparison first, so that an interrupted sweep has its main results
-ALL_ORDER = ("testing", "training", "sensitivity", "tsne", "weights")
+ALL_ORDER = ("calibration", "testing", "training", "sensitivity", "tsne", "weights")
 
 
 def plan_runs(names: list[str], scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:

@@ -22,6 +22,24 @@ METRICS = [
 ]
 
 
+REFERENCE = Path(__file__).resolve().parents[2] / "experiments" / "reference"
+"""The thesis's published numbers (Tables 4 to 6), as CSV."""
+
+
+def thesis_table(name: str) -> dict[str, dict[str, str]]:
+    """Rows of a thesis table by intersection (Tables 4, 5) or by ``controller@max_green`` (Table 6)."""
+    path = REFERENCE / name
+    if not path.is_file():
+        return {}
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
+    if "intersection" in rows[0]:
+        return {r["intersection"]: r for r in rows}
+    return {f"{r['controller']}@{float(r['max_green_s']):g}": r for r in rows}
+
+
 def improvement_pct(baseline: float, value: float) -> float:
     """Reduction of ``value`` relative to ``baseline`` in percent (positive = better than baseline),
     as the thesis's "% Improvement" columns: (baseline - value) / baseline * 100."""

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
@@ -24,6 +24,9 @@ class ScenarioConfig:
     probabilities:
         Your own schedule for the grid instead (per-second release probability of every OD
         pair, one value per period of equal length).
+    reading, demand_scale:
+        Read the grid's schedule another way (``per_pair`` or ``per_origin``, see
+        :data:`~sb3_tsc.scenario.demand.READINGS`) or scaled (default: as the schedule says).
     net, routes, sumocfg:
         Your own network and route files, or a ``.sumocfg``, instead of the grid.
     """
@@ -32,6 +35,8 @@ class ScenarioConfig:
     cols: int = 4
     demand: str = "test"
     probabilities: tuple[float, ...] | None = None
+    reading: str | None = None
+    demand_scale: float | None = None
     net: str | None = None
     routes: tuple[str, ...] = ()
     sumocfg: str | None = None
@@ -52,6 +57,9 @@ class ScenarioConfig:
         if self.uses_files:
             return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg)
         demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
+        changes = {k: v for k, v in (("reading", self.reading), ("scale", self.demand_scale)) if v is not None}
+        if changes:
+            demand = replace(demand, **changes)
         return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand)
 
     def to_dict(self) -> dict[str, Any]:

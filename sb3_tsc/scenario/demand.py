@@ -19,10 +19,15 @@ from pathlib import Path
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.scenario.grid import GridSpec
 
+READINGS = ("per_pair", "per_origin")
+"""How Table 1's p is read: every OD pair releases a trip with probability p each second
+(``per_pair``, the literal reading), or every origin releases one with probability p each second,
+its destination drawn uniformly from that origin's permitted ones (``per_origin``)."""
+
 
 @dataclass(frozen=True)
 class DemandSchedule:
-    """Per-second release probability of every OD pair, one value per period of equal length.
+    """Per-second release probability p, one value per period of equal length, and how to read it.
 
     Parameters
     ----------
@@ -31,20 +36,46 @@ class DemandSchedule:
     probabilities:
         One probability per period, each in [0, 1]. The episode is split into
         ``len(probabilities)`` periods of equal length, so a shorter episode keeps the shape.
+    reading:
+        ``per_pair`` (p for every OD pair) or ``per_origin`` (p for every origin, spread evenly over
+        its destinations); see :data:`READINGS`.
+    scale:
+        Every probability is multiplied by this factor (1: as written).
     """
 
     name: str
     probabilities: tuple[float, ...]
+    reading: str = "per_pair"
+    scale: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.probabilities:
             raise ConfigError(f"demand schedule '{self.name}' has no periods; give at least one probability")
+        if self.reading not in READINGS:
+            raise ConfigError(f"unknown demand reading '{self.reading}'; choose one of {', '.join(READINGS)}")
+        if not 0.0 < float(self.scale) < float("inf"):
+            raise ConfigError(f"demand scale {self.scale} is not a positive number; give a factor > 0 (1: as written)")
         for p in self.probabilities:
             if not 0.0 <= float(p) <= 1.0:
                 raise ConfigError(
                     f"demand probability {p} in schedule '{self.name}' is outside [0, 1]; "
                     "give a per-second release probability"
                 )
+            if not float(p) * float(self.scale) <= 1.0:
+                raise ConfigError(
+                    f"demand probability {p} times scale {self.scale} in schedule '{self.name}' is above 1; "
+                    "a source releases at most one trip per second, lower the scale"
+                )
+
+    def pair_probabilities(self, spec: GridSpec, p: float) -> dict[tuple[str, str], float]:
+        """Per-second release probability of every permitted OD pair for a period of value ``p``."""
+        pairs = permitted_od_pairs(spec)
+        if self.reading == "per_pair":
+            return {pair: p * self.scale if self.scale != 1.0 else p for pair in pairs}
+        destinations: dict[str, int] = {}
+        for origin, _dest in pairs:
+            destinations[origin] = destinations.get(origin, 0) + 1
+        return {(o, d): p * self.scale / destinations[o] for o, d in pairs}
 
     def periods(self, episode_s: float) -> list[tuple[float, float, float]]:
         """``(begin_s, end_s, p)`` of each period for an episode of ``episode_s`` seconds."""
@@ -124,14 +155,13 @@ def write_demand(
         f'    <vType id="car" length="{vehicle.length_m}" minGap="{vehicle.min_gap_m}" '
         f'emissionClass="{vehicle.emission_class}"/>',
     ]
-    pairs = permitted_od_pairs(spec)
     for k, (begin, end, p) in enumerate(periods):
         if p <= 0.0:
             continue
-        for origin, dest in pairs:
+        for (origin, dest), q in schedule.pair_probabilities(spec, p).items():
             lines.append(
                 f'    <flow id="{origin}-{dest}.{k}" type="car" begin="{begin}" end="{end}" '
-                f'from="{spec.origin_edge(origin)}" to="{spec.exit_edge(dest)}" probability="{p}" '
+                f'from="{spec.origin_edge(origin)}" to="{spec.exit_edge(dest)}" probability="{q}" '
                 'departLane="best" departSpeed="max"/>'
             )
     lines.append("</routes>")

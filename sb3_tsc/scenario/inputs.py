@@ -75,6 +75,8 @@ class GridScenario:
             "lanes": self.spec.lanes,
             "demand": self.demand.name,
             "probabilities": list(self.demand.probabilities),
+            "reading": self.demand.reading,
+            "demand_scale": self.demand.scale,
             "vehicle": {
                 "length_m": self.vehicle.length_m,
                 "min_gap_m": self.vehicle.min_gap_m,
