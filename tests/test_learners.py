@@ -305,7 +305,8 @@ def tiny_model(double_q: bool, per: bool) -> PrioritizedDQN:
     eye = th.eye(2)
     with th.no_grad():
         for net, last in ((model.q_net, eye), (model.q_net_target, th.diag(th.tensor([0.5, 3.0])))):
-            layers = [net.features_extractor.net[1], net.q_net[0], net.q_net[2]]
+            first = next(m for m in net.features_extractor.net if isinstance(m, th.nn.Linear))
+            layers = [first, net.q_net[0], net.q_net[2]]
             for layer, w in zip(layers, (eye, eye, last)):
                 layer.weight.copy_(w)
                 layer.bias.zero_()
@@ -399,8 +400,8 @@ def test_dropout_off_when_acting_and_only_online_net_trains_with_dropout():
         assert act(model, obs, deterministic=True) == first_a
         np.testing.assert_array_equal(model.q_values(obs[None]), first_q)
 
-    dropout_online = model.q_net.features_extractor.net[3]
-    dropout_target = model.q_net_target.features_extractor.net[3]
+    dropout_online = next(m for m in model.q_net.features_extractor.net if isinstance(m, th.nn.Dropout))
+    dropout_target = next(m for m in model.q_net_target.features_extractor.net if isinstance(m, th.nn.Dropout))
     assert isinstance(dropout_online, th.nn.Dropout) and isinstance(dropout_target, th.nn.Dropout)
     seen_online, seen_target = [], []
     dropout_online.register_forward_hook(lambda m, i, o: seen_online.append((m.training, th.is_grad_enabled())))
@@ -564,9 +565,10 @@ def test_target_network_hard_update_every_interval_of_control_steps():
 
 def test_learner_solves_contextual_bandit():
     # state 0: action 1 pays +1; state 1: action 0 pays +1; everything else 0; one-step episodes
+    # dropout after the first layer: dropping one of two one-hot inputs would blank the state
     model = learner(
         seed=3, optimizer="adam", learning_rate=1e-2, n_steps=1, batch_size=32, learning_starts=32, train_freq=1,
-        first_layer=16, hidden=(16,), buffer_size=2000,
+        first_layer=16, hidden=(16,), buffer_size=2000, dropout_at="hidden",
     )  # fmt: skip
     rng = np.random.default_rng(3)
     for _ in range(1500):
@@ -588,7 +590,7 @@ def test_learner_with_n_step_returns_takes_the_delayed_reward_path():
     # = [0.729, 0.81, 0.9, 1] > Q*(s, 0) = 0.1, so the greedy policy is "always right".
     model = learner(
         obs_dim=4, seed=1, optimizer="adam", learning_rate=1e-2, n_steps=3, gamma=0.9, batch_size=32, learning_starts=32,
-        train_freq=1, first_layer=16, hidden=(16,), buffer_size=3000,
+        train_freq=1, first_layer=16, hidden=(16,), buffer_size=3000, dropout_at="hidden",
     )  # fmt: skip
     rng = np.random.default_rng(1)
     s = int(rng.integers(4))
@@ -670,7 +672,7 @@ def test_network_matches_table_2_and_defaults_match_table_3():
     for net in (model.q_net, model.q_net_target):
         leaves = [m for m in net.modules() if not list(m.children())]
         kinds = [type(m) for m in leaves if not isinstance(m, th.nn.Flatten)]
-        assert kinds == [th.nn.Linear, th.nn.ReLU, th.nn.Dropout, th.nn.Linear, th.nn.ReLU, th.nn.Linear]
+        assert kinds == [th.nn.Dropout, th.nn.Linear, th.nn.ReLU, th.nn.Linear, th.nn.ReLU, th.nn.Linear]  # dropout on the input
         linears = [m for m in leaves if isinstance(m, th.nn.Linear)]
         assert [(m.in_features, m.out_features) for m in linears] == [(55, 64), (64, 32), (32, 2)]
         assert [m.p for m in leaves if isinstance(m, th.nn.Dropout)] == [0.4]
@@ -838,3 +840,33 @@ def test_batched_greedy_takes_a_new_snapshot_after_learning():
     after = batched.q_values(obs)["a"]
     assert not np.allclose(before, after)
     np.testing.assert_allclose(after, m.q_values(obs["a"][None])[0], rtol=1e-5, atol=1e-6)
+
+
+def test_thesis_network_drops_input_features_and_does_not_clip_gradients():
+    model = learner(obs_dim=11)
+    layers = list(model.q_net.features_extractor.net)
+    assert [type(m).__name__ for m in layers] == ["Flatten", "Dropout", "Linear", "ReLU"]  # Table 2: dropout on the input
+    assert layers[1].p == 0.4 and layers[2].in_features == 11 and layers[2].out_features == 64
+    assert [type(m).__name__ for m in model.q_net.q_net] == ["Linear", "ReLU", "Linear"]
+    assert model.q_net.q_net[0].out_features == 32 and model.q_net.q_net[2].out_features == 2
+    assert math.isinf(model.max_grad_norm)
+    hidden = learner(obs_dim=11, dropout_at="hidden", max_grad_norm=10.0)
+    assert [type(m).__name__ for m in hidden.q_net.features_extractor.net] == ["Flatten", "Linear", "ReLU", "Dropout"]
+    with pytest.raises(ConfigError, match="dropout_at"):
+        LearnerConfig(dropout_at="output")
+    with pytest.raises(ConfigError, match="max_grad_norm"):
+        LearnerConfig(max_grad_norm=float("nan"))
+
+
+def test_large_gradients_are_not_clipped_without_a_norm():
+    # one SGD step of lr 1 on a loss with a huge gradient moves the weights by far more than a clip at 10 would allow
+    moved = {}
+    for norm in (float("inf"), 10.0):
+        model = learner(learning_starts=4, train_freq=4, batch_size=4, n_steps=1, learning_rate=1.0, dropout=0.0, max_grad_norm=norm)
+        before = [p.detach().clone() for p in model.q_net.parameters()]
+        for _ in range(4):
+            observe(model, np.ones(2, dtype=np.float32), 0, 1e4, np.ones(2, dtype=np.float32), truncated=False, terminated=True)
+        step = th.sqrt(sum(((p.detach() - b) ** 2).sum() for p, b in zip(model.q_net.parameters(), before)))
+        moved[norm] = float(step)
+    assert moved[10.0] == pytest.approx(10.0, rel=1e-3)  # SGD with lr 1: the step is the clipped gradient
+    assert moved[float("inf")] > 100.0

@@ -63,7 +63,9 @@ class LearnerConfig:
 
     Units: ``train_freq``, ``learning_starts`` and ``target_update_interval`` count the agent's
     control steps (one transition per control step). The thesis's learning step of 16 x 5 s is
-    ``train_freq = 16``; its target update cycle C = 100 is read as 100 control steps.
+    ``train_freq = 16``; its target update cycle C = 100 is read as 100 control steps. The
+    defaults are Tables 2 and 3: no gradient clipping (``max_grad_norm = inf``), dropout on the
+    input features (``dropout_at = "input"``).
     """
 
     batch_size: int = 64
@@ -78,10 +80,11 @@ class LearnerConfig:
     learning_starts: int = 256
     target_update_interval: int = 100
     loss: str = "mse"
-    max_grad_norm: float = 10.0
+    max_grad_norm: float = float("inf")
     first_layer: int = 64
     hidden: tuple[int, ...] = (32,)
     dropout: float = 0.4
+    dropout_at: str = "input"
     double_q: bool = True
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     per: PERConfig = field(default_factory=PERConfig)
@@ -100,6 +103,10 @@ class LearnerConfig:
             raise ConfigError(f"unknown loss '{self.loss}'; choose mse or huber")
         if not 0 <= self.dropout < 1:
             raise ConfigError(f"dropout {self.dropout} is outside [0, 1)")
+        if self.dropout_at not in ("input", "hidden"):
+            raise ConfigError(f"unknown dropout_at '{self.dropout_at}'; choose input (thesis Table 2) or hidden")
+        if not self.max_grad_norm > 0:
+            raise ConfigError(f"learner max_grad_norm={self.max_grad_norm} must be positive; use inf for no clipping (the thesis)")
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)

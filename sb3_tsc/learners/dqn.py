@@ -1,7 +1,7 @@
 """n-step Double DQN with prioritized replay, as a subclass of Stable-Baselines3's ``DQN``.
 
 What SB3 already does is kept: the n-step returns (``NStepReplayBuffer``), the target network
-and its hard update every ``target_update_interval`` steps, gradient clipping, saving and loading.
+and its hard update every ``target_update_interval`` steps, saving and loading.
 The subclass changes SB3's documented hooks only:
 
 * ``train``: Double DQN targets (the online network, with dropout off, picks the next action and
@@ -17,6 +17,7 @@ drives one per agent in the lockstep runner.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -90,7 +91,7 @@ class PrioritizedDQN(DQN):
             replay_buffer_kwargs=buffer_kwargs or None,
             n_steps=n_steps,
             policy_kwargs=thesis_policy_kwargs(
-                learner.first_layer, learner.hidden, learner.dropout, learner.optimizer, learner.optimizer_kwargs
+                learner.first_layer, learner.hidden, learner.dropout, learner.optimizer, learner.optimizer_kwargs, learner.dropout_at
             ),
         )
         args.update(kwargs)
@@ -192,7 +193,8 @@ class PrioritizedDQN(DQN):
             loss = (weights * elementwise).mean()
             self.policy.optimizer.zero_grad()
             loss.backward()
-            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            if math.isfinite(self.max_grad_norm):  # inf: no clipping (the thesis)
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
             self.policy.optimizer.step()
             td = (current - target).detach().abs().cpu().numpy().ravel()
             if prioritized:
