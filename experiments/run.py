@@ -8,7 +8,7 @@
     python experiments/run.py compare --controllers max-pressure fixed-time
 
 The script parses arguments, builds one configuration and calls the runner; no algorithm lives
-here. Bad input prints one line naming the problem and exits with code 2. (About 330 lines: the
+here. Bad input prints one line naming the problem and exits with code 2. (About 340 lines: the
 whole command line, five commands and their options, reads best in one file.)
 """
 
@@ -185,6 +185,7 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
         train_demand=args.demand,
         save_replay_buffers=True if args.save_replay_buffers else None,
         sim_workers=args.sim_workers,
+        validation_every=args.validation_every,
         env=_env_changes(args) or None,
     )
 
@@ -284,6 +285,12 @@ def make_parser() -> argparse.ArgumentParser:
     tr.add_argument("--episodes", type=_positive(int), help=f"training episodes (default from the config: {TRAIN.episodes})")
     tr.add_argument("--save-replay-buffers", action="store_true", help="checkpoint the replay buffers too (large)")
     tr.add_argument("--sim-workers", type=_positive(int), help=f"simulation processes feeding the learners, K episodes at a time (default {TRAIN.sim_workers})")
+    tr.add_argument(
+        "--validation-every",
+        type=int,
+        metavar="K",
+        help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from the config: {TRAIN.validation_every}, never)",
+    )
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
     _add_episode_args(tr, default_seconds="from the config")
     tr.set_defaults(func=cmd_train)

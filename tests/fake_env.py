@@ -3,7 +3,8 @@
 Three agents in a row (``a - b - c``), 3 observation values, 2 stages. Every control step takes
 5 simulated s. Agent k earns 1 when its action equals ``(step + k) % 2`` and 0 otherwise; its
 observation is ``[step parity, k / 2, its last reward]``. Everything is deterministic given
-the actions; the episode seed only shifts ``arrived``.
+the actions; the episode seed only shifts ``arrived``. With ``tripinfo``, closing the env writes
+one trip per control step whose time loss is the number of agents that missed their target.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ class FakeSignalEnv(ParallelEnv):
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         self.neighbours = {"a": ["b"], "b": ["a", "c"], "c": ["b"]}
-        self.tripinfo_file = Path(work_dir or ".") / "no-tripinfo.xml"
+        self.tripinfo_file = Path(work_dir or ".") / "tripinfo.xml" if tripinfo else None
+        self.time_losses: list[float] = []
         self.episode_seed: int | None = None
         self.time_s = 0.0
         self.step_metrics: dict[str, float] = {}
@@ -59,6 +61,7 @@ class FakeSignalEnv(ParallelEnv):
         self.steps = 0
         self.last_rewards = {a: 0.0 for a in AGENTS}
         self.agents = list(AGENTS)
+        self.time_losses = []
         return self._obs(), {a: {} for a in AGENTS}
 
     def step(self, actions: dict[str, int]):
@@ -66,6 +69,7 @@ class FakeSignalEnv(ParallelEnv):
         self.steps += 1
         self.time_s += CONTROL_STEP_S
         self.last_rewards = rewards
+        self.time_losses.append(len(AGENTS) - sum(rewards.values()))
         done = self.time_s + 1e-9 >= self.config.episode_s
         self.step_metrics = {
             "time_s": self.time_s,
@@ -88,4 +92,9 @@ class FakeSignalEnv(ParallelEnv):
         return obs, rewards, {a: False for a in AGENTS}, truncations, infos
 
     def close(self) -> None:
-        return None
+        if self.tripinfo_file is not None and self.time_losses:
+            trips = "".join(
+                f'<tripinfo id="t{k}" depart="{5 * k}" arrival="{5 * k + 5}" departDelay="0" timeLoss="{loss}"/>' for k, loss in enumerate(self.time_losses)
+            )
+            self.tripinfo_file.parent.mkdir(parents=True, exist_ok=True)
+            self.tripinfo_file.write_text(f"<tripinfos>{trips}</tripinfos>")

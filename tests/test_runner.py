@@ -8,6 +8,7 @@ t >= 4 is even, epsilon = 0.995 ** (control steps).
 from __future__ import annotations
 
 import csv
+import json
 import pickle
 from pathlib import Path
 
@@ -192,3 +193,33 @@ def test_factory_layers_and_summary_in_infos(tmp_path):
         assert all(SUMMARY_KEY in i for i in infos.values()) == (step == STEPS - 1)
     summary = infos["a"][SUMMARY_KEY]
     assert summary["episode"] == 0 and summary["control_steps"] == STEPS
+
+
+def test_validation_records_curves_keeps_the_best_and_changes_no_training(tmp_path):
+    plain, validated = tmp_path / "plain", tmp_path / "validated"
+    train(config(), plain, progress=False, echo=False, factory=FAKE)
+    train(config(validation_every=1), validated, progress=False, echo=False, factory=FAKE)
+    training_columns = [k for k in rows(plain)[0] if not k.startswith("val_")]
+    assert [{k: r[k] for k in training_columns} for r in rows(plain)] == [{k: r[k] for k in training_columns} for r in rows(validated)]
+    spaces = fake_spaces(config(), tmp_path)
+    a, b = weights(plain, spaces), weights(validated, spaces)
+    assert all(torch_equal(x, y) for agent in a for x, y in zip(a[agent], b[agent]))  # validating draws no training randomness
+    table = rows(validated)
+    assert all(r["val_trip_delay_s"] != "" for r in table) and all(r["val_trip_delay_s"] == "" for r in rows(plain))
+    # independent route: evaluating the last checkpoint on the train demand with the validation seed
+    again = evaluate(checkpoint_config(validated, demand="train", env={"seed": config().validation_seed}), tmp_path / "again", progress=False, factory=FAKE)
+    assert float(table[-1]["val_trip_delay_s"]) == pytest.approx(again["trip_delay_s"], abs=1e-4)
+    assert float(table[-1]["val_avg_delay_s"]) == pytest.approx(again["mean_avg_delay_s"], abs=1e-4)
+    best = json.loads((validated / "best" / "best.json").read_text())
+    delays = [float(r["val_trip_delay_s"]) for r in table]
+    assert best["episode"] == delays.index(min(delays))
+    assert sorted(p.stem for p in (validated / "best" / "learners").glob("*.zip")) == AGENTS
+
+
+def test_validation_every_k_episodes_and_in_the_shared_mode(tmp_path):
+    train(config(validation_every=2, episodes=4), tmp_path / "every2", progress=False, echo=False, factory=FAKE)
+    assert [r["val_trip_delay_s"] != "" for r in rows(tmp_path / "every2")] == [False, True, False, True]
+    shared = tmp_path / "shared"
+    train(config(learners="shared", episodes=2, validation_every=1), shared, progress=False, echo=False, factory=FAKE)
+    assert all(r["val_trip_delay_s"] != "" for r in rows(shared))
+    assert (shared / "best" / "learners" / "shared.zip").is_file()

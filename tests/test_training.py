@@ -131,7 +131,7 @@ def test_training_gives_the_pinned_bytes(tmp_path, quick_config):
     run = tmp_path / "run"
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr
-    assert _strip(episodes_csv(run)) == PINNED_ROWS
+    assert [{k: r[k] for k in PINNED_ROWS[0]} for r in episodes_csv(run)] == PINNED_ROWS
     assert weights_sha256(run) == PINNED_WEIGHTS_SHA256
 
 
@@ -210,3 +210,19 @@ def test_shared_learner_resumes_after_a_kill(tmp_path, quick_config):
     assert [int(r["global_step"]) for r in rows] == [200, 400, 600]
     assert float(rows[2]["epsilon"]) == pytest.approx(max(0.995**600, 0.05))
     assert latest.read_text().strip() == "episode-0003"
+
+
+@pytest.mark.parametrize("mode", ["independent", "shared"])
+def test_validation_episodes_on_sumo(tmp_path, quick_config, mode):
+    """Independent: the training simulation is closed and validation runs on libsumo; shared: the
+    vector env's simulation is live, so validation runs through TraCI beside it."""
+    run = tmp_path / mode
+    proc = cli("train", "--config", str(quick_config), "--learners", mode, "--episodes", "1", "--seconds", "400", "--validation-every", "1", "--out", str(run), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    (row,) = episodes_csv(run)
+    assert float(row["val_trip_delay_s"]) > 0 and float(row["val_throughput_veh_h"]) > 0
+    summary = json.loads((run / "validation" / "episode-0001" / "summary.json").read_text())
+    assert summary["control_steps"] == 20 and summary["trip_delay_s"] == pytest.approx(float(row["val_trip_delay_s"]), abs=1e-3)
+    saved = json.loads((run / "validation" / "episode-0001" / "config.json").read_text())
+    assert saved["env"]["seed"] != 0 and saved["env"]["backend"] == ("libsumo" if mode == "independent" else "traci")
+    assert json.loads((run / "best" / "best.json").read_text())["episode"] == 0

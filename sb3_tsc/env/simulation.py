@@ -22,6 +22,12 @@ _libsumo_owner: "weakref.ref[Simulation] | None" = None
 _labels = itertools.count()
 
 
+def libsumo_running() -> bool:
+    """True while a libsumo simulation is live in this process (a second one must use TraCI)."""
+    owner = _libsumo_owner() if _libsumo_owner is not None else None
+    return owner is not None and owner.running
+
+
 class Simulation:
     """One running SUMO simulation.
 

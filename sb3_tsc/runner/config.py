@@ -62,6 +62,12 @@ class TrainConfig:
         each learner keeps one replay stream per worker, and every schedule counts transitions,
         so K only changes the wall time and the order in which experience arrives. 1 (default)
         runs the simulation in the learners' process. ``episodes`` must be a multiple of K.
+    validation_every:
+        Every this many training episodes, a greedy episode of the learners on the train demand
+        with the run's validation seed (never the test demand): its network delay, trip delay,
+        queue and throughput go to ``episodes.csv`` (``val_*``) and TensorBoard (``validation/*``),
+        and the learners of the lowest validation trip delay are kept in ``checkpoints/best/``.
+        0 (default) never validates.
     env, learner:
         Environment and learner settings.
     """
@@ -80,6 +86,7 @@ class TrainConfig:
     torch_threads: int = 1
     reward_scale: float = 1.0
     sim_workers: int = 1
+    validation_every: int = 0
     env: EnvConfig = field(default_factory=EnvConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
@@ -94,6 +101,8 @@ class TrainConfig:
             raise ConfigError(f"reward_scale={self.reward_scale} must be positive")
         if self.sim_workers < 1:
             raise ConfigError(f"sim_workers={self.sim_workers} must be at least 1")
+        if self.validation_every < 0:
+            raise ConfigError(f"validation_every={self.validation_every} is negative; give 0 (never) or a number of episodes")
         if self.sim_workers > 1:
             if self.learners != "independent":
                 raise ConfigError("sim_workers > 1 works with independent learners only; set learners = 'independent' or sim_workers = 1")
@@ -112,6 +121,11 @@ class TrainConfig:
     @property
     def planned_learning_steps(self) -> int:
         return max(1, self.episodes * self.control_steps_per_episode // self.learner.train_freq)
+
+    @property
+    def validation_seed(self) -> int:
+        """The seed of every validation episode of the run (one demand draw, so validations compare)."""
+        return int(np.random.SeedSequence([int(self.seed), 104729]).generate_state(1)[0] % (2**31 - 1))
 
     def learner_seed(self, index: int) -> int:
         """Seed of the ``index``-th learner (agents in the env's order; the shared learner is 0)."""

@@ -34,6 +34,7 @@ from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.progress import EpisodeBar, episode_line
 from sb3_tsc.runner.simulations import InProcessSimulation, SimStep
+from sb3_tsc.runner.validation import Validator
 from sb3_tsc.runner.workers import WorkerSimulations
 
 LearnerFactory = Callable[..., PrioritizedDQN]
@@ -63,15 +64,16 @@ def build_learners(config: TrainConfig, spaces: dict, state: dict | None, checkp
 
 
 class Lockstep:
-    """The learners' side of the loop: acting, storing, logging, episode ends, checkpoints."""
+    """The learners' side of the loop: acting, storing, logging, episode ends, validation, checkpoints."""
 
-    def __init__(self, config: TrainConfig, run_dir: Path, learners: dict[str, LockstepLearner], logger: RunLogger, global_step: int) -> None:
-        self.config = config
-        self.run_dir = run_dir
+    def __init__(self, run: TrainingRun, learners: dict[str, LockstepLearner], logger: RunLogger, global_step: int) -> None:
+        self.config = run.config
+        self.run_dir = run.run_dir
         self.learners = learners
         self.logger = logger
         self.global_step = global_step
         self.acting = BatchedGreedy({a: lr.model for a, lr in learners.items()})
+        self.validator = Validator(run.config, run.run_dir, run.scenario, run.factory, (run.state or {}).get("best_validation"))
 
     def choose(self, observations: list[dict[str, np.ndarray]]) -> list[dict[str, int]]:
         return [self.acting.epsilon_greedy(obs) for obs in observations]
@@ -87,24 +89,34 @@ class Lockstep:
     def exploration_rate(self) -> float:
         return float(np.mean([lr.model.exploration_rate for lr in self.learners.values()]))
 
-    def end_episodes(self, steps: list[SimStep], episodes_done: int, wall_s: float, echo: bool) -> list[dict[str, Any]]:
-        """Advance every learner's episode clock per finished episode, log them, checkpoint."""
+    def end_episodes(self, sims: Any, steps: list[SimStep], episodes_done: int, wall_s: float, echo: bool) -> list[dict[str, Any]]:
+        """Advance every learner's episode clock per finished episode, validate if due, log, checkpoint."""
         summaries = []
         for step in steps:
             for learner in self.learners.values():
                 learner.end_episode()
             summary = dict(step.summary)
             summary.update(epsilon=self.exploration_rate(), global_step=self.global_step, wall_s=wall_s)
-            self.logger.episode(summary)
             summaries.append(summary)
-        agents = list(self.learners)
-        saved = save_checkpoint(
-            self.run_dir,
-            episodes_done,
-            {a: lr.model for a, lr in self.learners.items()},
-            {"global_step": self.global_step, "config": self.config.to_dict(), "mode": "independent", "agents": agents},
-            save_buffers=self.config.save_replay_buffers,
-        )
+        models = {a: lr.model for a, lr in self.learners.items()}
+        best = False
+        if self.validator.due(episodes_done, len(steps)):
+            sims.release()
+            validation = self.validator.run(models, episodes_done)
+            summaries[-1].update(validation)
+            best = self.validator.record(validation, episodes_done)
+        for summary in summaries:
+            self.logger.episode(summary)
+        state = {
+            "global_step": self.global_step,
+            "config": self.config.to_dict(),
+            "mode": "independent",
+            "agents": list(self.learners),
+            "best_validation": self.validator.best,
+        }
+        saved = save_checkpoint(self.run_dir, episodes_done, models, state, save_buffers=self.config.save_replay_buffers)
+        if best:
+            self.validator.keep_best(saved)
         if echo:
             for summary in summaries:
                 print(episode_line(summary, self.config, saved), flush=True)
@@ -145,12 +157,12 @@ def train_lockstep(run: TrainingRun, learner_factory: LearnerFactory = make_lear
     try:
         learners, global_step = build_learners(config, sims.spaces(), run.state, run.checkpoint, learner_factory)
         logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
-        lockstep = Lockstep(config, run.run_dir, learners, logger, global_step)
+        lockstep = Lockstep(run, learners, logger, global_step)
         for first in range(run.first_episode, config.episodes, k_sims):
             started = time.perf_counter()
             with EpisodeBar(run.progress, config, first, workers=k_sims) as bar:
                 steps = run_round(sims, lockstep, list(range(first, first + k_sims)), bar)
-            summaries += lockstep.end_episodes(steps, first + k_sims, time.perf_counter() - started, run.echo)
+            summaries += lockstep.end_episodes(sims, steps, first + k_sims, time.perf_counter() - started, run.echo)
     finally:
         if logger is not None:
             logger.close()

@@ -1,7 +1,9 @@
 """TensorBoard scalars and the per-episode CSV, with the same tags for every scheme and mode.
 
 Tags: ``episode/avg_delay_s``, ``episode/queue_veh``, ``episode/fuel_ml_s``,
-``episode/throughput_veh_h``, ``episode/reward_sum``, ``episode/dropped`` (step: episode) and per
+``episode/throughput_veh_h``, ``episode/reward_sum``, ``episode/dropped`` and, on validated episodes,
+``validation/avg_delay_s``, ``validation/trip_delay_s``, ``validation/queue_veh``,
+``validation/throughput_veh_h`` (step: episode) and per
 learner ``losses/<agent>/loss``, ``losses/<agent>/td_error_abs``, ``charts/<agent>/q_mean``,
 ``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start).
 """
@@ -10,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +30,17 @@ EPISODE_COLUMNS = [
     "epsilon",
     "global_step",
     "wall_s",
+    "val_avg_delay_s",
+    "val_trip_delay_s",
+    "val_queue_veh",
+    "val_throughput_veh_h",
 ]
+VALIDATION_TAGS = {
+    "val_avg_delay_s": "validation/avg_delay_s",
+    "val_trip_delay_s": "validation/trip_delay_s",
+    "val_queue_veh": "validation/queue_veh",
+    "val_throughput_veh_h": "validation/throughput_veh_h",
+}
 EPISODE_TAGS = {
     "mean_avg_delay_s": "episode/avg_delay_s",
     "mean_queue_veh": "episode/queue_veh",
@@ -60,10 +73,12 @@ class RunLogger:
         if self.csv_path.is_file():
             with self.csv_path.open() as f:
                 rows = [r for r in csv.DictReader(f) if int(r["episode"]) < first_episode]
-        with self.csv_path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS)
+        tmp = self.csv_path.with_name(self.csv_path.name + ".tmp")
+        with tmp.open("w", newline="") as f:  # replaced in one step: a kill here loses no episode
+            writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS, restval="", extrasaction="ignore")
             writer.writeheader()
             writer.writerows(rows)
+        os.replace(tmp, self.csv_path)
         self.writer = SummaryWriter(log_dir=str(Path(run_dir) / "tb"), purge_step=purge_step)
 
     def learner(self, agent: str, stats: dict[str, float], epsilon: float, step: int) -> None:
@@ -78,6 +93,9 @@ class RunLogger:
     def episode(self, summary: dict[str, Any]) -> None:
         for key, tag in EPISODE_TAGS.items():
             self.writer.add_scalar(tag, summary[key], summary["episode"])
+        for key, tag in VALIDATION_TAGS.items():
+            if key in summary:
+                self.writer.add_scalar(tag, summary[key], summary["episode"])
         self.writer.flush()
         with self.csv_path.open("a", newline="") as f:
             csv.DictWriter(f, fieldnames=EPISODE_COLUMNS).writerow({k: summary.get(k, "") for k in EPISODE_COLUMNS})

@@ -26,6 +26,7 @@ from sb3_tsc.runner.envs import shared_vec_env
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.monitor import episode_summary
 from sb3_tsc.runner.progress import episode_line
+from sb3_tsc.runner.validation import Validator
 
 
 def shared_model(config: TrainConfig, vec: Any, n_agents: int, state: dict | None, checkpoint: Path | None) -> tuple[PrioritizedDQN, int]:
@@ -72,31 +73,26 @@ class EpisodeCallback(BaseCallback):
 
     Parameters
     ----------
-    config:
-        The run.
-    run_dir:
-        Where checkpoints go.
+    run:
+        The run (configuration, folder, where it stands, env factory for validation).
     logger:
         The run's TensorBoard / CSV logger.
     global_step:
         Control steps done before this ``learn`` call.
-    episodes_done:
-        Episodes done before it.
     agents:
         Agent ids (saved in the checkpoint).
-    echo:
-        Print one line per finished episode.
     """
 
-    def __init__(self, config: TrainConfig, run_dir: Path, logger: RunLogger, global_step: int, episodes_done: int, agents: list[str], echo: bool) -> None:
+    def __init__(self, run: TrainingRun, logger: RunLogger, global_step: int, agents: list[str]) -> None:
         super().__init__()
-        self.config = config
-        self.run_dir = run_dir
+        self.config = run.config
+        self.run_dir = run.run_dir
         self.run_logger = logger
         self.global_step = global_step
-        self.episodes_done = episodes_done
+        self.episodes_done = run.first_episode
         self.agents = agents
-        self.echo = echo
+        self.echo = run.echo
+        self.validator = Validator(run.config, run.run_dir, run.scenario, run.factory, (run.state or {}).get("best_validation"))
         self.summaries: list[dict[str, Any]] = []
         self.pending: tuple[dict[str, Any], dict[str, Any]] | None = None
         self.learning_steps = 0
@@ -140,14 +136,18 @@ class EpisodeCallback(BaseCallback):
         summary, runner_state = self.pending
         self.pending = None
         summary = {**summary, "epsilon": self.model.exploration_rate}
+        episodes_done = summary["episode"] + 1
+        best = False
+        if self.validator.due(episodes_done):
+            validation = self.validator.run({SHARED: self.model}, episodes_done)
+            summary.update(validation)
+            best = self.validator.record(validation, episodes_done)
         self.run_logger.episode(summary)
-        saved = save_checkpoint(
-            self.run_dir,
-            summary["episode"] + 1,
-            {SHARED: self.model},
-            {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), "mode": SHARED, "agents": self.agents},
-            save_buffers=self.config.save_replay_buffers,
-        )
+        state = {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), "mode": SHARED, "agents": self.agents}
+        state["best_validation"] = self.validator.best
+        saved = save_checkpoint(self.run_dir, episodes_done, {SHARED: self.model}, state, save_buffers=self.config.save_replay_buffers)
+        if best:
+            self.validator.keep_best(saved)
         self.summaries.append(summary)
         if self.echo:
             print(episode_line(summary, self.config, saved), flush=True)
@@ -161,7 +161,7 @@ def train_shared(run: TrainingRun) -> list[dict[str, Any]]:
     vec = shared_vec_env(stack.top, config.agent_id_feature)
     model, global_step = shared_model(config, vec, len(agents), run.state, run.checkpoint)
     logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
-    callback = EpisodeCallback(config, run.run_dir, logger, global_step, run.first_episode, agents, run.echo)
+    callback = EpisodeCallback(run, logger, global_step, agents)
     remaining = (config.episodes - run.first_episode) * config.control_steps_per_episode * len(agents)
     try:
         if remaining > 0:

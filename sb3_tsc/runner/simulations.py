@@ -8,6 +8,7 @@ Both implement the same small interface, which is all the lockstep loop knows of
     reset(episodes)            start training episode ``episodes[k]`` on simulation k
     step_async(actions)        hand every simulation its agents' actions
     step_wait()                one :class:`SimStep` per simulation
+    release()                  stop any simulation running in this process until the next reset
     close()
 
 :class:`InProcessSimulation` is the single env of a one-process run (libsumo allows one
@@ -88,6 +89,9 @@ class InProcessSimulation:
 
     def step_wait(self) -> list[SimStep]:
         return [stack_step(self.stack, self._actions)]
+
+    def release(self) -> None:
+        self.stack.close()  # the next reset starts SUMO again, as every reset does
 
     def close(self) -> None:
         self.stack.close()

@@ -114,6 +114,9 @@ class WorkerSimulations:
     def step_wait(self) -> list[SimStep]:
         return [self._receive(k) for k in range(self.count)]
 
+    def release(self) -> None:
+        """Nothing runs in this process: the workers own their simulations."""
+
     def close(self) -> None:
         for conn in self._conns:
             try:

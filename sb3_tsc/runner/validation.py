@@ -1,0 +1,92 @@
+"""Validation during training: a greedy episode of the current learners on the train demand.
+
+Every ``validation_every`` episodes the learners act greedily (no exploration, dropout off) for
+one episode of the training length on the train demand, always with the run's validation seed
+(one demand draw, so validations compare with each other, and never the test demand). It runs in
+this process between two training episodes and draws from none of the training's random
+generators, so validating does not change what is learned. The episode's folder is
+``validation/episode-<k>/`` (``metrics.csv``, ``summary.json``); the learners of the lowest
+validation trip delay so far (trip delay charges every vehicle due to depart, so keeping vehicles
+out cannot improve it) are kept in ``best/`` beside ``best.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from sb3_tsc.env.simulation import libsumo_running
+from sb3_tsc.learners import BatchedGreedy, SharedGreedy
+from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.evaluation import prepare_out_dir, run_episode
+
+VALIDATION_KEYS = {"mean_avg_delay_s": "val_avg_delay_s", "trip_delay_s": "val_trip_delay_s", "mean_queue_veh": "val_queue_veh", "throughput_veh_h": "val_throughput_veh_h"}
+
+
+class Validator:
+    """Runs the validation episodes of a training run and keeps its best learners.
+
+    Parameters
+    ----------
+    config:
+        The run (``validation_every``, train demand, episode length, validation seed).
+    run_dir:
+        The run folder.
+    scenario:
+        What the run trains on (None: its grid with the train demand).
+    factory:
+        Builds the evaluation env.
+    best:
+        ``{"episode": ..., "val_trip_delay_s": ...}`` of the best validation so far (resuming).
+    """
+
+    def __init__(self, config: TrainConfig, run_dir: Path, scenario: Any, factory: EnvFactory, best: dict[str, Any] | None = None) -> None:
+        self.config = config
+        self.run_dir = Path(run_dir)
+        self.scenario = scenario
+        self.factory = factory
+        self.best = best
+
+    def due(self, episodes_done: int, episodes_this_round: int = 1) -> bool:
+        """True when the round that ended at ``episodes_done`` passed a multiple of ``validation_every``."""
+        every = self.config.validation_every
+        return every > 0 and episodes_done // every > (episodes_done - episodes_this_round) // every
+
+    def run(self, learners: dict[str, Any], episodes_done: int) -> dict[str, float]:
+        """One greedy validation episode of ``learners`` (agent -> learner, or ``{"shared": learner}``)."""
+        config = self.config
+        scenario = self.scenario if self.scenario is not None else config.grid_scenario(config.train_demand)
+        # libsumo allows one simulation per process: beside a live one, validate through TraCI
+        backend = "traci" if libsumo_running() else config.env.backend
+        env_config = replace(config.env, seed=config.validation_seed, backend=backend)
+        out = prepare_out_dir(self.run_dir / "validation" / f"episode-{episodes_done:04d}", overwrite=True)
+        env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
+        agents = list(env.unwrapped.possible_agents)
+        greedy = SharedGreedy(learners[SHARED], agents).act if config.learners == SHARED else BatchedGreedy(learners).act
+        run_config = {"validation_after_episodes": episodes_done, "train": config.to_dict(), "env": env_config.to_dict()}
+        summary = run_episode(env, greedy, "validation", out, run_config, env_config.seed, progress=False)
+        return {column: float(summary[key]) for key, column in VALIDATION_KEYS.items()}
+
+    def record(self, values: dict[str, float], episodes_done: int) -> bool:
+        """Note a validation; True if it is the best so far (its learners should then be kept)."""
+        if self.best is not None and not values["val_trip_delay_s"] < self.best["val_trip_delay_s"]:
+            return False
+        self.best = {"episode": episodes_done - 1, "episodes_done": episodes_done, **values}
+        return True
+
+    def keep_best(self, checkpoint: Path) -> None:
+        """Copy the checkpoint's learners to ``best/`` with ``best.json`` (replaced in one step)."""
+        tmp = self.run_dir / ".best.tmp"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        shutil.copytree(Path(checkpoint) / "learners", tmp / "learners")
+        (tmp / "best.json").write_text(json.dumps(self.best, indent=2) + "\n")
+        final = self.run_dir / "best"
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
