@@ -29,6 +29,7 @@ class FakeSignalEnv(ParallelEnv):
 
     metadata = {"name": "fake_signals_v0", "render_modes": [], "is_parallelizable": True}
     render_mode = None
+    decision_every = 0  # > 0: agents have a choice only every this many steps (infos say so)
 
     def __init__(self, scenario: Any, config: Any, work_dir: Any = None, warmup_controller: Any = None, tripinfo: bool = True) -> None:
         self.scenario = scenario
@@ -86,6 +87,9 @@ class FakeSignalEnv(ParallelEnv):
         }
         obs = self._obs()
         infos = {a: {} for a in AGENTS}
+        if self.decision_every:
+            for info in infos.values():
+                info.update(had_choice=(self.steps - 1) % self.decision_every == 0, decision=self.steps % self.decision_every == 0)
         truncations = {a: done for a in AGENTS}
         if done:
             self.agents = []

@@ -233,3 +233,21 @@ def test_config_validation():
         EnvConfig.from_dict({"episode_seconds": 5})
     cfg = EnvConfig.from_dict({"episode_s": 1000.0, "timing": {"max_green_s": 40.0}})
     assert cfg.timing.max_green_s == 40.0 and EnvConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_decision_points_follow_the_timing_rules(grid_net, empty_routes):
+    """``decision``: the agent has a choice at this observation (elapsed green >= 10 s and < 60 s);
+    ``had_choice``: the request just applied decided the step (thesis Algorithm 8)."""
+    env = empty_env(grid_net, empty_routes, episode_s=120.0)
+    _obs, infos = env.reset(seed=0)
+    flags = [(None, infos["X22"]["decision"], env.timers["X22"].elapsed_s)]
+    while env.agents:
+        _obs, _r, _t, _tr, infos = env.step(hold(env))  # always ask for the current stage
+        flags.append((infos["X22"]["had_choice"], infos["X22"]["decision"], env.timers["X22"].elapsed_s))
+    env.close()
+    elapsed = [e for _h, _d, e in flags]
+    assert elapsed[:14] == [0, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60, 5]  # forced switch at 60 s
+    decision = [d for _h, d, _e in flags]
+    assert decision[:15] == [False, False] + [True] * 10 + [False, False, True]
+    # every step's had_choice is the decision flag of the observation it was chosen on
+    assert [h for h, _d, _e in flags[1:]] == decision[:-1]

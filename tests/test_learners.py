@@ -301,6 +301,7 @@ def tiny_model(double_q: bool, per: bool) -> PrioritizedDQN:
         per=PERConfig(enabled=per),
         learning_starts=10**6,
         learning_rate=1e-9,
+        decisions="every_step",  # without PER: SB3's own uniform n-step buffer
     )
     eye = th.eye(2)
     with th.no_grad():
@@ -870,3 +871,58 @@ def test_large_gradients_are_not_clipped_without_a_norm():
         moved[norm] = float(step)
     assert moved[10.0] == pytest.approx(10.0, rel=1e-3)  # SGD with lr 1: the step is the clipped gradient
     assert moved[float("inf")] > 100.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Decision points (thesis Algorithm 8): one transition from a decision to the next
+# ---------------------------------------------------------------------------------------------
+
+
+def add_decision_steps(buffer, had_choice, decision, done_at=None):
+    """Control step t: obs [t], action t % 2, reward t + 1, next_obs [100 + t]."""
+    for t, (h, d) in enumerate(zip(had_choice, decision)):
+        done = t == done_at
+        buffer.add(
+            np.array([[t]], dtype=np.float32), np.array([[100 + t]], dtype=np.float32), np.array([[t % 2]]),
+            np.array([t + 1.0], dtype=np.float32), np.array([done]), [{"had_choice": h, "decision": d, "TimeLimit.truncated": False}],
+        )  # fmt: skip
+
+
+def test_decision_transitions_gather_the_forced_steps_by_hand():
+    # steps 0..6: no choice at step 0 (min green after the warm-up: not stored); decisions at steps
+    # 1, 4 and 5; step 6 ends the episode (terminal). gamma 0.5, rewards t + 1:
+    #   decision at 1 spans steps 1-3: 2 + 0.5 * 3 + 0.25 * 4 = 4.5, 3 control steps, next obs of step 3
+    #   decision at 4 spans step 4:    5,                              1 control step,  next obs of step 4
+    #   decision at 5 spans steps 5-6: 6 + 0.5 * 7 = 9.5,              2 control steps, next obs of step 6, done
+    buffer = per_buffer(buffer_size=8, n_steps=2, gamma=0.5, decision_points=True)
+    add_decision_steps(buffer, had_choice=[False, True, False, False, True, True, False], decision=[True, False, False, True, True, False, False], done_at=6)
+    assert buffer.size() == 3
+    np.testing.assert_array_equal(buffer.observations[:3, 0, 0], [1, 4, 5])
+    np.testing.assert_array_equal(buffer.actions[:3, 0, 0], [1, 0, 1])
+    np.testing.assert_allclose(buffer.rewards[:3, 0], [4.5, 5.0, 9.5])
+    np.testing.assert_array_equal(buffer.next_observations[:3, 0, 0], [103, 104, 106])
+    np.testing.assert_array_equal(buffer.durations[:3, 0], [3, 1, 2])
+    np.testing.assert_array_equal(buffer.dones[:3, 0], [0, 0, 1])
+    # n = 2 decisions: returns and bootstrap discounts count control steps
+    batch = buffer.sample_prioritized(3, 0.4, np.random.default_rng(0))
+    got = {int(o): (r, g, d, int(n)) for o, r, g, d, n in zip(batch.observations.numpy().ravel(), batch.rewards.numpy().ravel(), batch.discounts.numpy().ravel(), batch.dones.numpy().ravel(), batch.next_observations.numpy().ravel())}
+    assert got[1] == pytest.approx((4.5 + 0.125 * 5.0, 0.0625, 0.0, 104))  # 0.5 ** 3 before the second, 0.5 ** 4 to bootstrap
+    assert got[4] == pytest.approx((5.0 + 0.5 * 9.5, 0.125, 1.0, 106))  # ends at the terminal step
+    assert got[5] == pytest.approx((9.5, 0.25, 1.0, 106))
+
+
+def test_every_step_reading_stores_each_control_step():
+    buffer = per_buffer(buffer_size=8, n_steps=2, gamma=0.5, decision_points=False)
+    add_decision_steps(buffer, had_choice=[False, True, False], decision=[True, False, False])
+    assert buffer.size() == 3 and not buffer.has_durations
+    with pytest.raises(ConfigError, match="unknown decisions"):
+        LearnerConfig(decisions="sometimes")
+    # without PER, decisions are still gathered (and sampled uniformly)
+    uniform = learner(per=PERConfig(enabled=False))
+    assert isinstance(uniform.replay_buffer, PrioritizedNStepReplayBuffer) and uniform.replay_buffer.decision_points
+    assert uniform.replay_buffer.alpha == 0.0  # every priority ** 0 = 1: uniform
+    for _ in range(8):
+        observe(uniform, np.zeros(2, np.float32), 0, 1.0, np.zeros(2, np.float32), truncated=False, had_choice=True, decision=True)
+    uniform.train(1, 4)
+    assert uniform.stats["loss"] >= 0 and math.isnan(uniform.stats["per_beta"])
+    assert type(learner(per=PERConfig(enabled=False), decisions="every_step").replay_buffer).__name__ == "NStepReplayBuffer"

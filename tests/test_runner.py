@@ -223,3 +223,27 @@ def test_validation_every_k_episodes_and_in_the_shared_mode(tmp_path):
     train(config(learners="shared", episodes=2, validation_every=1), shared, progress=False, echo=False, factory=FAKE)
     assert all(r["val_trip_delay_s"] != "" for r in rows(shared))
     assert (shared / "best" / "learners" / "shared.zip").is_file()
+
+
+class ChoiceEveryThirdStep(FakeSignalEnv):
+    decision_every = 3
+
+
+def test_lockstep_stores_one_transition_per_decision(tmp_path):
+    run = tmp_path / "run"
+    train(config(episodes=1), run, progress=False, echo=False, factory=EnvFactory(env_class=ChoiceEveryThirdStep, warmup_controller=None))
+    for k, agent in enumerate(AGENTS):
+        buf = buffers(run)[agent]
+        # decisions at steps 0, 3, ..., 18 of 20: six of 3 control steps, the last of 2 (the episode ends)
+        assert buf.size() == 7
+        np.testing.assert_array_equal(buf.durations[:7, 0], [3, 3, 3, 3, 3, 3, 2])
+        np.testing.assert_array_equal(buf.observations[:7, 0, 0], [0, 1, 0, 1, 0, 1, 0])  # step parity at steps 0, 3, ...
+        for d in range(7):
+            action = int(buf.actions[d, 0, 0])
+            span = range(3 * d, min(3 * d + 3, STEPS))
+            # the fake env pays 1 when an action equals the target; the stored action is the one
+            # chosen at the decision, the later (forced) steps' rewards follow the actions taken then
+            assert buf.rewards[d, 0] >= float(action == target_action(3 * d, k))
+            assert buf.rewards[d, 0] <= sum(0.99**j for j in range(len(span))) + 1e-6
+    models = load_learners(latest_checkpoint(run), fake_spaces(config(), tmp_path), load_buffers=False)
+    assert {m.num_timesteps for m in models.values()} == {20}  # the schedules still count control steps

@@ -25,7 +25,8 @@ def small_config(**changes):
         seed=5,
         save_replay_buffers=True,
         env={"episode_s": 350.0},
-        learner={"learning_starts": 4, "train_freq": 3, "batch_size": 4},
+        # every control step stored, so that a stream can be replayed step by step below
+        learner={"learning_starts": 4, "train_freq": 3, "batch_size": 4, "decisions": "every_step"},
     )
     return config.with_overrides(**{**settings, **changes})
 
@@ -102,3 +103,19 @@ def test_bad_worker_settings_are_config_errors():
         small_config(learners="shared", sim_workers=2)
     with pytest.raises(ConfigError, match="must be at least 1"):
         small_config(sim_workers=0)
+
+
+def test_workers_store_one_transition_per_decision(tmp_path):
+    run = tmp_path / "run"
+    config = small_config(sim_workers=2)
+    config = config.with_overrides(learner={"decisions": "choice_points"})
+    train(config, run, progress=False, echo=False)
+    for path in sorted((latest_checkpoint(run) / "buffers").glob("*.pkl")):
+        with path.open("rb") as f:
+            streams = pickle.load(f).buffers
+        for stream in streams:
+            n = stream.size()
+            steps = stream.durations[:n, 0]
+            # decisions only: no more transitions than control steps, together no more steps than
+            # the episode's 10, and the episode's end closes the last one
+            assert 1 <= n <= CONTROL_STEPS and steps.sum() <= CONTROL_STEPS and stream.dones[n - 1, 0] == 1

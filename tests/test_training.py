@@ -87,7 +87,8 @@ def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_conf
 
 # A 2-episode S2R2L training as the code wrote it before its runner was reorganised (SUMO 1.28.0,
 # torch 2.13.0 CPU), with the settings of that time (gradients clipped at 10, dropout after the
-# first layer): training is deterministic, so the same settings must give the same bytes.
+# first layer, a transition every control step): training is deterministic, so the same settings
+# must give the same bytes.
 PINNED_VERSIONS = {"eclipse-sumo": "1.28.0", "torch": "2.13.0"}
 PINNED_WEIGHTS_SHA256 = "044337947b6622111ab1da9e6b302bcc1a1f3ef2f79064810e79d637566fa4de"
 PINNED_ROWS = [
@@ -125,9 +126,10 @@ def test_training_gives_the_pinned_bytes(tmp_path, quick_config):
     if installed != PINNED_VERSIONS:
         pytest.skip(f"pinned outputs were recorded with {PINNED_VERSIONS}, not {installed}")
     text = quick_config.read_text()
-    assert "max_grad_norm = inf" in text and 'dropout_at = "input"' in text
+    assert "max_grad_norm = inf" in text and 'dropout_at = "input"' in text and 'decisions = "choice_points"' in text
     legacy = tmp_path / "legacy.toml"
-    legacy.write_text(text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"'))
+    legacy_text = text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"')
+    legacy.write_text(legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"'))
     run = tmp_path / "run"
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr

@@ -202,12 +202,15 @@ class TrafficSignalEnv(ParallelEnv):
         if self._finished or not self.agents:
             raise EpisodeError("the episode has ended (or never started); call reset() before step()")
         requests = self._check_actions(actions)
+        had_choice = {a: t.has_choice for a, t in self.timers.items()}
         self._advance(requests)
         previous = dict(self.zones.wait_s)
         self._read()
         rewards = {a: float(previous[a] - self.zones.wait_s[a]) for a in self.agents}
         obs = {a: self._observe(a) for a in self.agents}
         infos = {a: self._info(a, rewards[a]) for a in self.agents}
+        for a, info in infos.items():
+            info["had_choice"] = had_choice[a]
         done = self.time_s + 1e-9 >= self.config.episode_s
         terminations = {a: False for a in self.agents}
         truncations = {a: done for a in self.agents}
@@ -346,5 +349,6 @@ class TrafficSignalEnv(ParallelEnv):
             "stage": timer.stage,
             "elapsed_s": timer.elapsed_s,
             "can_switch": timer.can_switch,
+            "decision": timer.has_choice,  # the request for the next step decides it
             "time_s": self.time_s,
         }

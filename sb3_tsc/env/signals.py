@@ -94,6 +94,12 @@ class StageTimer:
         return self.n_stages > 1 and self.elapsed_s >= self.timing.min_green_s
 
     @property
+    def has_choice(self) -> bool:
+        """True when the agent's request decides the next stage: past the minimum green, before the
+        maximum (a decision point of thesis Algorithm 8)."""
+        return self.can_switch and not self.must_switch
+
+    @property
     def must_switch(self) -> bool:
         """True when the maximum green is reached and the next decision switches regardless."""
         return self.n_stages > 1 and self.elapsed_s >= self.timing.max_green_s

@@ -108,6 +108,17 @@ class PrioritizedSamples(NamedTuple):
     indices: np.ndarray
 
 
+class PendingDecision:
+    """A transition being gathered from a decision point: its observation, action, discounted reward."""
+
+    def __init__(self, obs: np.ndarray, action: np.ndarray) -> None:
+        self.obs = obs
+        self.action = action
+        self.reward = 0.0
+        self.discount = 1.0
+        self.steps = 0
+
+
 class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
     """SB3's n-step replay buffer sampled in proportion to priority.
 
@@ -122,6 +133,8 @@ class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
         Priority exponent (thesis Table 3: 1).
     priority_eps:
         Added to |TD error| so no transition gets zero probability.
+    decision_points:
+        Store one transition per decision of the agent, not per control step (see :meth:`add`).
     """
 
     def __init__(
@@ -137,6 +150,7 @@ class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
         gamma: float = 0.99,
         alpha: float = 1.0,
         priority_eps: float = 1e-6,
+        decision_points: bool = False,
     ) -> None:
         if n_envs != 1:
             raise ValueError("PrioritizedNStepReplayBuffer holds one stream; use SharedPrioritizedBuffer for several")
@@ -155,11 +169,72 @@ class PrioritizedNStepReplayBuffer(NStepReplayBuffer):
         self.priority_eps = float(priority_eps)
         self.tree = SumTree(self.buffer_size)
         self.max_priority = 1.0
+        self.decision_points = bool(decision_points)
+        self.durations = np.ones((self.buffer_size, 1), dtype=np.float32)  # control steps per transition
+        self.has_durations = False
+        self.pending: PendingDecision | None = None
 
     def add(self, obs, next_obs, action, reward, done, infos: list[dict[str, Any]]) -> None:
+        """Store a transition; with ``had_choice`` / ``decision`` in ``infos``, one per decision.
+
+        Steps whose infos say whether the agent had a choice (``had_choice``) and has one at the
+        next observation (``decision``) are gathered into one transition from a decision point to
+        the next (or to the episode's end): the first step's observation and action, the rewards
+        discounted within it, and the number of control steps it spans (its discount is
+        ``gamma ** steps``, and n-step returns count decisions). Steps before the first decision
+        point of an episode are not stored: no choice of the agent led to them.
+        """
+        info = infos[0]
+        if not self.decision_points or "had_choice" not in info:
+            self.store(obs, next_obs, action, reward, done, infos, 1.0)
+            return
+        if info["had_choice"]:
+            self.pending = PendingDecision(np.array(obs), np.array(action))
+        pending = self.pending
+        if pending is None:
+            return
+        pending.reward += pending.discount * float(np.asarray(reward).ravel()[0])
+        pending.discount *= self.gamma
+        pending.steps += 1
+        if info.get("decision", True) or bool(np.asarray(done).ravel()[0]):
+            reward_sum = np.array([pending.reward], dtype=np.float32)
+            self.store(pending.obs, next_obs, pending.action, reward_sum, done, infos, float(pending.steps))
+            self.pending = None
+
+    def store(self, obs, next_obs, action, reward, done, infos: list[dict[str, Any]], steps: float) -> None:
+        """Write one transition spanning ``steps`` control steps at the maximum priority."""
         index = self.pos
         super().add(obs, next_obs, action, reward, done, infos)
+        self.durations[index] = steps
+        self.has_durations = self.has_durations or steps != 1.0
         self.tree.set_one(index, self.max_priority**self.alpha)
+
+    def _get_samples(self, batch_inds: np.ndarray, env=None):
+        """SB3's n-step samples; when transitions span several control steps, discounts follow them.
+
+        Within the n-step window the reward of transition j is discounted by
+        ``gamma ** (steps of the transitions before j)`` and the bootstrap by ``gamma ** (all its
+        steps)``; with one control step per transition this is SB3's computation.
+        """
+        data = super()._get_samples(batch_inds, env)
+        return self._with_durations(batch_inds, data) if getattr(self, "has_durations", False) else data
+
+    def _with_durations(self, batch_inds: np.ndarray, data):
+        """Recompute the n-step returns and bootstrap discounts of ``data`` from the durations."""
+        last_valid = self.pos - 1
+        saved = self.timeouts[last_valid].copy()
+        self.timeouts[last_valid] = np.logical_or(saved, np.logical_not(self.dones[last_valid]))
+        indices = (batch_inds[:, None] + np.arange(self.n_steps).reshape(1, -1)) % self.buffer_size
+        rewards = self.rewards[indices, 0]
+        ended = np.logical_or(self.dones[indices, 0], self.timeouts[indices, 0])
+        end = np.where(ended.any(axis=1), ended.argmax(axis=1), self.n_steps - 1)
+        mask = np.arange(self.n_steps).reshape(1, -1) <= end[:, None]
+        steps = self.durations[indices, 0] * mask
+        before = np.cumsum(steps, axis=1) - steps  # control steps before each transition of the window
+        self.timeouts[last_valid] = saved
+        returns = (rewards * self.gamma**before * mask).sum(axis=1, keepdims=True).astype(np.float32)
+        bootstrap = (self.gamma ** steps.sum(axis=1, keepdims=True)).astype(np.float32)
+        return data._replace(rewards=self.to_torch(returns), discounts=self.to_torch(bootstrap))
 
     def probabilities(self, indices: np.ndarray) -> np.ndarray:
         """P(i) of the given indices."""

@@ -8,6 +8,10 @@ from typing import Any
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 
 EPSILON_UNITS = ("control_steps", "learning_steps", "episodes")
+DECISIONS = ("choice_points", "every_step")
+"""What a stored transition is: from one point where the agent has a choice to the next (thesis
+Algorithm 8: the policy is asked only past the minimum green and before the maximum), or every
+control step whatever the timing rules did with the request."""
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,11 @@ class LearnerConfig:
     control steps (one transition per control step). The thesis's learning step of 16 x 5 s is
     ``train_freq = 16``; its target update cycle C = 100 is read as 100 control steps. The
     defaults are Tables 2 and 3: no gradient clipping (``max_grad_norm = inf``), dropout on the
-    input features (``dropout_at = "input"``).
+    input features (``dropout_at = "input"``), and transitions between decision points
+    (``decisions = "choice_points"``, see :data:`DECISIONS`): a forced step (minimum green, the
+    switch at maximum green) is not stored as the agent's choice, its reward is discounted into
+    the transition of the decision before it, and n-step returns count decisions. The schedules
+    (``train_freq``, ``learning_starts``, target sync, epsilon) still count control steps.
     """
 
     batch_size: int = 64
@@ -86,6 +94,7 @@ class LearnerConfig:
     dropout: float = 0.4
     dropout_at: str = "input"
     double_q: bool = True
+    decisions: str = "choice_points"
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     per: PERConfig = field(default_factory=PERConfig)
 
@@ -105,6 +114,8 @@ class LearnerConfig:
             raise ConfigError(f"dropout {self.dropout} is outside [0, 1)")
         if self.dropout_at not in ("input", "hidden"):
             raise ConfigError(f"unknown dropout_at '{self.dropout_at}'; choose input (thesis Table 2) or hidden")
+        if self.decisions not in DECISIONS:
+            raise ConfigError(f"unknown decisions '{self.decisions}'; choose one of {', '.join(DECISIONS)}")
         if not self.max_grad_norm > 0:
             raise ConfigError(f"learner max_grad_norm={self.max_grad_norm} must be positive; use inf for no clipping (the thesis)")
 

@@ -71,9 +71,15 @@ class PrioritizedDQN(DQN):
         buffer_kwargs: dict[str, Any] = {}
         buffer_class = None
         n_steps = learner.n_steps
-        if per.enabled:
+        if per.enabled or learner.decisions == "choice_points":  # this buffer gathers decisions; sampled uniformly without PER
             buffer_class = SharedPrioritizedBuffer if shared_buffer else PrioritizedNStepReplayBuffer
-            buffer_kwargs = {"n_steps": learner.n_steps, "gamma": learner.gamma, "alpha": per.alpha, "priority_eps": per.priority_eps}
+            buffer_kwargs = {
+                "n_steps": learner.n_steps,
+                "gamma": learner.gamma,
+                "alpha": per.alpha if per.enabled else 0.0,
+                "priority_eps": per.priority_eps,
+                "decision_points": learner.decisions == "choice_points",
+            }
             n_steps = 1  # the buffer class is given explicitly; SB3 takes n from its kwargs
         args = dict(
             learning_rate=learner.learning_rate,
@@ -169,6 +175,9 @@ class PrioritizedDQN(DQN):
             if prioritized:
                 data = self.replay_buffer.sample_prioritized(batch_size, beta, self.per_rng)
                 weights = data.weights
+            elif hasattr(self.replay_buffer, "sample_prioritized"):  # decisions without PER: alpha 0 is uniform
+                data = self.replay_buffer.sample_prioritized(batch_size, 0.0, self.per_rng)
+                weights = th.ones_like(data.rewards)
             else:
                 data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
                 weights = th.ones_like(data.rewards)

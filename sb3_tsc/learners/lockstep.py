@@ -97,17 +97,24 @@ class LockstepLearner:
         truncated: bool,
         terminated: bool = False,
         stream: int = 0,
+        had_choice: bool | None = None,
+        decision: bool | None = None,
     ) -> bool:
-        """Store one transition, count it, and learn when the schedule says so; True if it learned.
+        """Store one control step, count it, and learn when the schedule says so; True if it learned.
 
         A truncated step (time limit) is stored as ``done`` with ``TimeLimit.truncated`` set, so
         SB3 bootstraps it instead of treating it as terminal. ``stream`` is the simulation worker
-        the transition came from; every schedule counts transitions, so K workers give the same
-        learning per transition as one.
+        the step came from; every schedule counts control steps, so K workers give the same
+        learning per step as one. ``had_choice`` (the action decided this step) and ``decision``
+        (the agent has a choice at ``next_obs``) let a buffer that stores decisions gather the
+        steps between two decision points into one transition.
         """
         model = self.model
         done = terminated or truncated
-        infos = [{"TimeLimit.truncated": truncated and not terminated}]
+        info: dict = {"TimeLimit.truncated": truncated and not terminated}
+        if had_choice is not None:
+            info.update(had_choice=bool(had_choice), decision=bool(decision))
+        infos = [info]
         buffer = model.replay_buffer.buffers[stream] if isinstance(model.replay_buffer, SharedPrioritizedBuffer) else model.replay_buffer
         buffer.add(obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos)
         model.num_timesteps += 1

@@ -83,7 +83,9 @@ class Lockstep:
         for k, step in enumerate(steps):
             self.global_step += 1
             for a, learner in self.learners.items():
-                if learner.observe(obs[k][a], actions[k][a], step.rewards[a], step.observations[a], step.truncations[a], step.terminations[a], stream=k):
+                choice = (step.had_choice[a], step.decision[a]) if step.had_choice is not None else (None, None)
+                transition = (obs[k][a], actions[k][a], step.rewards[a], step.observations[a], step.truncations[a], step.terminations[a])
+                if learner.observe(*transition, stream=k, had_choice=choice[0], decision=choice[1]):
                     self.logger.learner(a, learner.model.stats, learner.model.exploration_rate, self.global_step)
 
     def exploration_rate(self) -> float:

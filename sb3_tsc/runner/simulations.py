@@ -39,13 +39,19 @@ class SimStep:
     time_s: float
     avg_delay_s: float
     summary: dict[str, Any] | None  # set on the episode's last step
+    had_choice: dict[str, bool] | None = None  # the request of this step decided it (an env that says)
+    decision: dict[str, bool] | None = None  # the agent has a choice at the new observation
 
 
 def stack_step(stack: TrainingStack, actions: dict[str, int]) -> SimStep:
     """Step a training stack once."""
     obs, rewards, terms, truncs, infos = stack.top.step(actions)
     base = stack.base
-    return SimStep(obs, rewards, terms, truncs, base.time_s, base.step_metrics["avg_delay_s"], episode_summary(infos))
+    had_choice = decision = None
+    if all("had_choice" in infos.get(a, {}) for a in rewards):
+        had_choice = {a: infos[a]["had_choice"] for a in rewards}
+        decision = {a: infos[a]["decision"] for a in rewards}
+    return SimStep(obs, rewards, terms, truncs, base.time_s, base.step_metrics["avg_delay_s"], episode_summary(infos), had_choice, decision)
 
 
 def stack_reset(stack: TrainingStack, episode: int) -> dict[str, np.ndarray]:
