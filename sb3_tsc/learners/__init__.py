@@ -13,7 +13,7 @@ _WHERE = {
     "epsilon_greedy": "acting",
     "SharedGreedy": "acting",
     "BatchedGreedy": "batched",
-    "SumTree": "buffers",
+    "SumTree": "sum_tree",
     "PrioritizedNStepReplayBuffer": "buffers",
     "SharedPrioritizedBuffer": "buffers",
     "ExplorationConfig": "config",
