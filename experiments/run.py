@@ -74,6 +74,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
         help="your own schedule for the built-in grid: per-second release probability of every OD pair, "
         "one value per period of equal length (overrides --demand)",
     )
+    g.add_argument("--reading", help="read the grid's schedule per_pair (each OD pair p/s) or per_origin (each origin p/s) (default: the schedule's)")
+    g.add_argument("--demand-scale", type=_positive(float), help="multiply the grid's schedule by this factor (default 1)")
     g.add_argument("--rows", type=_positive(int), help=f"built-in grid rows (default {SCENARIO.rows})")
     g.add_argument("--cols", type=_positive(int), help=f"built-in grid columns (default {SCENARIO.cols})")
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
@@ -130,6 +132,8 @@ def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
             cols=args.cols,
             demand=args.demand,
             probabilities=args.probabilities,
+            reading=args.reading,
+            demand_scale=args.demand_scale,
             net=args.net,
             routes=args.routes,
             sumocfg=args.sumocfg,

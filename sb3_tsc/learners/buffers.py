@@ -22,7 +22,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import NStepReplayBuffer
 
-from sb3_tsc.learners.sum_tree import SumTree  # noqa: F401  (also where pickled buffers find it)
+from sb3_tsc.learners.sum_tree import SumTree  # also where buffers pickled before find it
 
 
 class PrioritizedSamples(NamedTuple):
