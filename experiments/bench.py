@@ -8,7 +8,8 @@ prints, and each measurement is a module-level function so a spawned process can
 One invocation prints four sections (each measurement in its own fresh process, so its peak
 memory is its own):
 
-modes     For the built-in 4 x 4 grid on the test demand and for SUMO's radial "spider" network
+modes     For the built-in 4 x 4 grid on the literal test demand (a heavy load: SUMO's share of the
+          wall time is measured where it is largest) and for SUMO's radial "spider" network
           (19 signals of 2 to 6 stages, random trips): simulated seconds per wall second, share
           of wall time inside SUMO's own ``simulationStep`` and peak RSS of
             SUMO alone (the network's fixed-time programs, nothing but ``simulationStep``),
@@ -98,7 +99,7 @@ def in_child(fn, *args) -> Any:
 # -- networks --------------------------------------------------------------------------------------
 
 
-def scenario_of(network: dict[str, Any], demand: str = "test"):
+def scenario_of(network: dict[str, Any], demand: str = "test-literal"):
     from sb3_tsc.runner import ScenarioConfig
 
     if network["kind"] == "grid":
@@ -167,7 +168,7 @@ def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: P
     from sb3_tsc.runner import train
 
     config = thesis_config(seconds, seed)
-    scenario = scenario_of(network, "train") if network["kind"] == "grid" else scenario_of(network)
+    scenario = scenario_of(network, "train-literal") if network["kind"] == "grid" else scenario_of(network)
     t0 = time.perf_counter()
     train(config, work_dir / "training", progress=False, echo=False, scenario=scenario)
     return time.perf_counter() - t0, config.control_steps_per_episode
@@ -246,11 +247,11 @@ def grid_under_max_pressure(n: int, seconds: float, seed: int) -> dict[str, floa
     from sb3_tsc.controllers import MaxPressure
     from sb3_tsc.env import EnvConfig
     from sb3_tsc.runner import make_env
-    from sb3_tsc.scenario import TEST_SCHEDULE, DemandSchedule, GridScenario, GridSpec
+    from sb3_tsc.scenario import TEST_LITERAL, DemandSchedule, GridScenario, GridSpec
 
     timers = time_sumo_steps()
     scale = pairs_per_origin(4) / pairs_per_origin(n)
-    demand = DemandSchedule(f"test-per-entrance-{n}x{n}", tuple(p * scale for p in TEST_SCHEDULE.probabilities))
+    demand = DemandSchedule(f"test-per-entrance-{n}x{n}", tuple(p * scale for p in TEST_LITERAL.probabilities))
     env = make_env(GridScenario(spec=GridSpec(rows=n, cols=n), demand=demand), EnvConfig(episode_s=seconds, seed=seed), tripinfo=False)
     controller = MaxPressure()
     t0 = time.perf_counter()
@@ -405,7 +406,7 @@ def main() -> int:
             spec = SpiderSpec()
             net, routes = build_spider(folder, spec, end_s=args.seconds)
             networks = {
-                "grid 4x4, test demand": {"kind": "grid", "n": 4},
+                "grid 4x4, literal test": {"kind": "grid", "n": 4},
                 f"spider {spec.arms}x{spec.circles}, trips": {"kind": "files", "net": str(net), "routes": str(routes)},
             }
             section_modes(networks, args.seconds, args.seed)

@@ -45,7 +45,9 @@ def test_sensitivity_and_testing_runs(plan):
     evals = [r for r in testing if r.kind == "evaluate"]
     assert len(evals) == 2 * 3 * 3  # configs x schemes x seeds
     controllers = sorted((r.params["controller"], r.params["seed"]) for r in testing if r.kind == "controller")
-    assert controllers == [(c, s) for c in ("fixed-time", "max-pressure") for s in (0, 1, 2)]
+    assert controllers == [(c, s) for c in ("fixed-time", "max-pressure", "random") for s in (0, 1, 2)]
+    # every run carries how it reads the demand (the calibrated default of the plan)
+    assert {(r.params["reading"], r.params["demand_scale"]) for r in testing} == {("per_origin", 2.0)}
     training = experiment_runs("training", scale, plan)
     assert len(training) == 18 and {r.kind for r in training} == {"train"}
 
@@ -54,7 +56,7 @@ def test_all_is_ordered_and_deduplicated(plan):
     scale = scale_from_plan(plan, "reduced")
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
-    assert len(keys) == len(set(keys)) == 93  # 69 of section 5.6 and 24 of the demand calibration
+    assert len(keys) == len(set(keys)) == 96  # 72 of section 5.6 (a random controller beside MP and fixed time) and 24 of the demand calibration
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:
@@ -124,11 +126,11 @@ def test_quick_testing_end_to_end(tmp_path):
     for run in ("training/thesis/s2r2l/seed0", "testing/thesis/s2r2l/seed0", "testing/controllers/max-pressure/seed0"):
         assert (out / run / "run.json").is_file()
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert again.returncode == 0 and "8 run(s) already finished, 0 to go" in again.stdout
+    assert again.returncode == 0 and "9 run(s) already finished, 0 to go" in again.stdout  # 3 trainings, 3 tests, 3 controllers
 
 
 def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
-    text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
+    text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time", "random"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
     text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["no-such-config"]', 'schemes = ["s2r2l"]\nconfigs = ["no-such-config"]')
     cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)

@@ -12,7 +12,9 @@ import sumolib
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.scenario import (
+    TEST_LITERAL,
     TEST_SCHEDULE,
+    TRAIN_LITERAL,
     TRAIN_SCHEDULE,
     DemandSchedule,
     GridSpec,
@@ -199,8 +201,9 @@ def test_non_positive_episode_raises(episode_s):
 
 
 def test_write_demand_flows(tmp_path, grid_net):
+    # the literal reading of Table 1: every permitted OD pair releases a trip with probability p
     spec = GridSpec()
-    path = write_demand(spec, TEST_SCHEDULE, 20000, tmp_path / "sub" / "test.rou.xml")
+    path = write_demand(spec, TEST_LITERAL, 20000, tmp_path / "sub" / "test.rou.xml")
     assert path == tmp_path / "sub" / "test.rou.xml"
     root = ET.parse(path).getroot()
     assert root.tag == "routes"
@@ -463,8 +466,8 @@ def test_demand_readings_rates_by_hand(tmp_path):
 
 
 def test_literal_reading_writes_the_flows_it_always_wrote(tmp_path):
-    default = write_demand(GridSpec(), TEST_SCHEDULE, 2000, tmp_path / "a.rou.xml").read_text()
-    explicit = write_demand(GridSpec(), DemandSchedule("test", TEST_SCHEDULE.probabilities, "per_pair", 1.0), 2000, tmp_path / "b.rou.xml")
+    default = write_demand(GridSpec(), TEST_LITERAL, 2000, tmp_path / "a.rou.xml").read_text()
+    explicit = write_demand(GridSpec(), DemandSchedule("test-literal", TEST_LITERAL.probabilities, "per_pair", 1.0), 2000, tmp_path / "b.rou.xml")
     assert default == explicit.read_text()
     assert 'probability="0.25"' in default
 
@@ -477,3 +480,17 @@ def test_bad_demand_readings_are_config_errors():
     for bad in (0.0, -1.0, float("nan"), float("inf")):
         with pytest.raises(ConfigError, match="not a positive number"):
             DemandSchedule("t", (0.1,), scale=bad)
+
+
+def test_the_default_schedules_are_the_calibrated_reading_and_the_literal_ones_stay_by_name(tmp_path):
+    assert (TEST_SCHEDULE.reading, TEST_SCHEDULE.scale) == (TRAIN_SCHEDULE.reading, TRAIN_SCHEDULE.scale) == ("per_origin", 2.0)
+    assert TEST_LITERAL.probabilities == TEST_SCHEDULE.probabilities and TRAIN_LITERAL.probabilities == TRAIN_SCHEDULE.probabilities
+    assert (TEST_LITERAL.reading, TEST_LITERAL.scale) == ("per_pair", 1.0)
+    assert schedule_by_name("test-literal") is TEST_LITERAL and schedule_by_name("train-literal") is TRAIN_LITERAL
+    # calibrated test schedule, period 3 (p = 0.25): every origin 2 x 0.25 = 0.5 veh/s, 4 veh/s in all
+    # (read literally: 13 veh/s); period 2 (p = 0.03): 0.06 veh/s per origin
+    one_period = DemandSchedule("test", (0.25,), "per_origin", 2.0)
+    rates = _origin_rates(write_demand(GridSpec(), one_period, 100, tmp_path / "c.rou.xml"))
+    assert sum(rates.values()) == pytest.approx(4.0) and list(rates.values()) == pytest.approx([0.5] * 8)
+    low = _origin_rates(write_demand(GridSpec(), DemandSchedule("test", (0.03,), "per_origin", 2.0), 100, tmp_path / "d.rou.xml"))
+    assert low["In13"] == pytest.approx(0.06)

@@ -129,6 +129,7 @@ def test_training_gives_the_pinned_bytes(tmp_path, quick_config):
     assert "max_grad_norm = inf" in text and 'dropout_at = "input"' in text and 'decisions = "choice_points"' in text
     legacy = tmp_path / "legacy.toml"
     legacy_text = text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"')
+    legacy_text = legacy_text.replace('train_demand = "train"', 'train_demand = "train-literal"')
     legacy.write_text(legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"'))
     run = tmp_path / "run"
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")

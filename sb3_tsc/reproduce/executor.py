@@ -20,7 +20,7 @@ from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.runsets import RunSpec
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, load_config, train
-from sb3_tsc.runner.checkpoint import latest_checkpoint
+from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 
 FINISHED = "finished"
 
@@ -52,12 +52,17 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
     env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
     if "max_green_s" in p:
         env["timing"] = {"max_green_s": p["max_green_s"]}
+    scenario = run_scenario(p, p.get("demand", "test"))
     if run.kind == "evaluate":
-        return checkpoint_config(root / p["checkpoint"], demand=p.get("demand", "test"), env=env, record_activations=p.get("record_activations", False))
+        return checkpoint_config(root / p["checkpoint"], scenario=scenario, env=env, record_activations=p.get("record_activations", False))
     if run.kind == "controller":
-        scenario = ScenarioConfig(demand=p.get("demand", "test"), reading=p.get("reading"), demand_scale=p.get("demand_scale"))
         return EvalConfig(env=EnvConfig.from_dict(env), scenario=scenario, controller=p["controller"])
     raise ValueError(f"unknown run kind {run.kind!r}")
+
+
+def run_scenario(params: dict[str, Any], demand: str, rows: int = 4, cols: int = 4) -> ScenarioConfig:
+    """The built-in grid with ``demand``, read as the run's parameters say."""
+    return ScenarioConfig(rows=rows, cols=cols, demand=demand, reading=params.get("reading"), demand_scale=params.get("demand_scale"))
 
 
 def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
@@ -68,11 +73,12 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     started = time.perf_counter()
     out = Path(root) / run.key
     if run.kind == "train" and latest_checkpoint(out) is not None:
-        train(None, out, resume=True, progress=False, echo=False)
+        config = TrainConfig.from_dict(load_runner_state(latest_checkpoint(out))["config"])
+        train(None, out, resume=True, progress=False, echo=False, scenario=run_scenario(run.params, config.train_demand, config.rows, config.cols))
     else:
         config = run_config(run, Path(root), Path(configs_dir))
         if isinstance(config, TrainConfig):
-            train(config, out, progress=False, echo=False)
+            train(config, out, progress=False, echo=False, scenario=run_scenario(run.params, config.train_demand, config.rows, config.cols))
         else:
             evaluate(config, out, progress=False, overwrite=True)
     wall = time.perf_counter() - started

@@ -29,7 +29,7 @@ from sb3_tsc.reproduce.tables import (
 )
 
 SCHEMES = ("idql", "s2rl", "s2r2l")
-CONTROLLERS = ("max-pressure", "fixed-time")
+CONTROLLERS = ("max-pressure", "fixed-time", "random")
 SERIES = [("avg_delay_s", "average delay (s)"), ("queue_veh", "queued vehicles"), ("fuel_ml_s", "fuel rate (ml/s)")]
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError
+from sb3_tsc.scenario import TEST_SCHEDULE
 
 EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne")
 KINDS = ("train", "evaluate", "controller")
@@ -79,25 +80,36 @@ def _seeds(section: dict[str, Any], scale: Scale) -> tuple[int, ...]:
     raise ConfigError(f"seeds must be 'first' or 'all', not {choice!r}")
 
 
-def _train(config: str, scheme: str, seed: int, scale: Scale, key: str, self_weight: float | None = None) -> RunSpec:
+def demand_reading(plan: dict[str, Any]) -> dict[str, Any]:
+    """How every run of the plan reads the grid's schedules (``[scenario]``; default: the calibrated reading).
+
+    It is part of every run's parameters, so a run made with another reading is never taken for
+    a finished one.
+    """
+    section = plan.get("scenario", {})
+    return {"reading": section.get("reading", TEST_SCHEDULE.reading), "demand_scale": float(section.get("demand_scale", TEST_SCHEDULE.scale))}
+
+
+def _train(config: str, scheme: str, seed: int, scale: Scale, key: str, demand: dict[str, Any], self_weight: float | None = None) -> RunSpec:
     params = {
         "config": config,
         "scheme": scheme,
         "seed": seed,
         "episodes": scale.train_episodes,
         "episode_s": scale.train_episode_s,
+        **demand,
     }
     if self_weight is not None:
         params["self_weight"] = self_weight
     return RunSpec(key, "train", params)
 
 
-def _evaluate(key: str, checkpoint: str, scale: Scale, seed: int, **extra: Any) -> RunSpec:
-    return RunSpec(key, "evaluate", {"checkpoint": checkpoint, "seconds": scale.eval_episode_s, "seed": seed, **extra}, (checkpoint,))
+def _evaluate(key: str, checkpoint: str, scale: Scale, seed: int, demand: dict[str, Any], **extra: Any) -> RunSpec:
+    return RunSpec(key, "evaluate", {"checkpoint": checkpoint, "seconds": scale.eval_episode_s, "seed": seed, **demand, **extra}, (checkpoint,))
 
 
-def _controller(key: str, name: str, scale: Scale, seed: int, **extra: Any) -> RunSpec:
-    return RunSpec(key, "controller", {"controller": name, "seconds": scale.eval_episode_s, "seed": seed, **extra})
+def _controller(key: str, name: str, scale: Scale, seed: int, demand: dict[str, Any], **extra: Any) -> RunSpec:
+    return RunSpec(key, "controller", {"controller": name, "seconds": scale.eval_episode_s, "seed": seed, **demand, **extra})
 
 
 def calibration_key(reading: str, factor: float, seed: int) -> str:
@@ -133,6 +145,7 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
     sec = plan.get(name, {})
     runs: list[RunSpec] = []
     seeds = _seeds(sec, scale)
+    demand = demand_reading(plan)
     if name == "calibration":
         runs += calibration_runs(scale, plan)
     elif name == "weights":
@@ -140,39 +153,39 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
             for seed in seeds:
                 for n in sec["self_weights"]:
                     base = f"weights/{config}/n{n:g}/seed{seed}"
-                    runs.append(_train(config, "s2r2l", seed, scale, f"{base}/train", self_weight=float(n)))
-                    runs.append(_evaluate(f"{base}/test", f"{base}/train", scale, seed))
+                    runs.append(_train(config, "s2r2l", seed, scale, f"{base}/train", demand, self_weight=float(n)))
+                    runs.append(_evaluate(f"{base}/test", f"{base}/train", scale, seed, demand))
     elif name == "training":
         for config in sec["configs"]:
             for scheme in sec["schemes"]:
                 for seed in seeds:
-                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed)))
+                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed), demand))
     elif name == "testing":
         for config in sec["configs"]:
             for scheme in sec["schemes"]:
                 for seed in seeds:
-                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed)))
-                    runs.append(_evaluate(f"testing/{config}/{scheme}/seed{seed}", training_key(config, scheme, seed), scale, seed))
+                    runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed), demand))
+                    runs.append(_evaluate(f"testing/{config}/{scheme}/seed{seed}", training_key(config, scheme, seed), scale, seed, demand))
         for controller in sec["controllers"]:
             for seed in seeds:
-                runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed))
+                runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed, demand))
     elif name == "sensitivity":
         for config in sec["configs"]:
             for seed in seeds:
                 trained = training_key(config, "s2r2l", seed)
-                runs.append(_train(config, "s2r2l", seed, scale, trained))
+                runs.append(_train(config, "s2r2l", seed, scale, trained, demand))
                 for g in sec["max_green_s"]:
-                    runs.append(_evaluate(f"sensitivity/{config}/s2r2l/seed{seed}/max_green_{g:g}", trained, scale, seed, max_green_s=float(g)))
+                    runs.append(_evaluate(f"sensitivity/{config}/s2r2l/seed{seed}/max_green_{g:g}", trained, scale, seed, demand, max_green_s=float(g)))
         for controller in sec["controllers"]:
             for seed in seeds:
                 for g in sec["max_green_s"]:
-                    runs.append(_controller(f"sensitivity/controllers/{controller}/seed{seed}/max_green_{g:g}", controller, scale, seed, max_green_s=float(g)))
+                    runs.append(_controller(f"sensitivity/controllers/{controller}/seed{seed}/max_green_{g:g}", controller, scale, seed, demand, max_green_s=float(g)))
     elif name == "tsne":
         for config in sec["configs"]:
             for seed in seeds:
                 trained = training_key(config, "s2r2l", seed)
-                runs.append(_train(config, "s2r2l", seed, scale, trained))
-                runs.append(_evaluate(f"tsne/{config}/s2r2l/seed{seed}", trained, scale, seed, record_activations=True))
+                runs.append(_train(config, "s2r2l", seed, scale, trained, demand))
+                runs.append(_evaluate(f"tsne/{config}/s2r2l/seed{seed}", trained, scale, seed, demand, record_activations=True))
     return runs
 
 

@@ -7,7 +7,9 @@ run's saved configuration.
 
 from sb3_tsc.scenario.config import ScenarioConfig
 from sb3_tsc.scenario.demand import (
+    TEST_LITERAL,
     TEST_SCHEDULE,
+    TRAIN_LITERAL,
     TRAIN_SCHEDULE,
     DemandSchedule,
     VehicleSpec,
@@ -28,6 +30,8 @@ __all__ = [
     "VehicleSpec",
     "TRAIN_SCHEDULE",
     "TEST_SCHEDULE",
+    "TRAIN_LITERAL",
+    "TEST_LITERAL",
     "permitted_od_pairs",
     "schedule_by_name",
     "build_grid",

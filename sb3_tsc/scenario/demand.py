@@ -89,17 +89,27 @@ class DemandSchedule:
 # The test schedule as the text of section 5.6.3 gives it: medium, low (0.03), high (0.25), medium.
 # Its figure is missing; which medium value (0.15 or 0.18) comes first is not certain. We take
 # them in the order the text lists them.
-TEST_SCHEDULE = DemandSchedule("test", (0.15, 0.03, 0.25, 0.18))
+TEST_PROBABILITIES = (0.15, 0.03, 0.25, 0.18)
 # The training values are not in the text. These four differ from every test value, span the same
 # range (one low, one medium-low, two saturating) and come in another order, so the test demand
 # stays unseen in both level and sequence.
-TRAIN_SCHEDULE = DemandSchedule("train", (0.10, 0.20, 0.05, 0.22))
+TRAIN_PROBABILITIES = (0.10, 0.20, 0.05, 0.22)
+# How Table 1 is read by default, chosen by the calibration study (results/calibration/): every
+# origin releases a trip with probability 2 p each second, spread over its permitted destinations.
+# Of the readings tried it is the one whose Max Pressure queue and fuel come closest to the
+# thesis's (171.8 veh and 463 ml/s against 171.4 and 403.7). Read literally (p for each of the 52
+# OD pairs), 72 % of the test demand never enters the network; that reading stays by name.
+CALIBRATED_READING = {"reading": "per_origin", "scale": 2.0}
+TEST_SCHEDULE = DemandSchedule("test", TEST_PROBABILITIES, **CALIBRATED_READING)
+TRAIN_SCHEDULE = DemandSchedule("train", TRAIN_PROBABILITIES, **CALIBRATED_READING)
+TEST_LITERAL = DemandSchedule("test-literal", TEST_PROBABILITIES)
+TRAIN_LITERAL = DemandSchedule("train-literal", TRAIN_PROBABILITIES)
 
-SCHEDULES: dict[str, DemandSchedule] = {"train": TRAIN_SCHEDULE, "test": TEST_SCHEDULE}
+SCHEDULES: dict[str, DemandSchedule] = {s.name: s for s in (TRAIN_SCHEDULE, TEST_SCHEDULE, TRAIN_LITERAL, TEST_LITERAL)}
 
 
 def schedule_by_name(name: str) -> DemandSchedule:
-    """The built-in schedule called ``name`` ('train' or 'test')."""
+    """The built-in schedule called ``name``: ``train``, ``test`` (calibrated), ``train-literal``, ``test-literal``."""
     try:
         return SCHEDULES[name]
     except KeyError:
