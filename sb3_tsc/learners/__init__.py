@@ -6,8 +6,7 @@ does not import torch and Stable-Baselines3.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from sb3_tsc.lazy import lazy_attributes
 
 _WHERE = {
     "epsilon_greedy": "acting",
@@ -29,7 +28,4 @@ _WHERE = {
 __all__ = list(_WHERE)
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+__getattr__ = lazy_attributes(__name__, _WHERE)
