@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage, make_controller
-from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, read_traffic_lights
+from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, TrafficSignalEnv, read_traffic_lights
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner import make_env
 from sb3_tsc.scenario import GridScenario
@@ -134,3 +134,30 @@ def test_make_controller_and_random(lights):
     assert isinstance(make_controller("max-pressure"), MaxPressure)
     timing = SignalTiming()
     assert timing.transition_s == 3.0
+
+
+class AllRedEnv(TrafficSignalEnv):
+    """Every light shows red all the time, whatever is requested: nobody is served."""
+
+    def _advance(self, requests):
+        api = self.sim.api
+        t0 = api.simulation.getTime()
+        for agent, spec in self.lights.items():
+            api.trafficlight.setRedYellowGreenState(agent, "r" * len(spec.stages[0]))
+        api.simulationStep(t0 + self.config.timing.control_step_s)
+
+
+def test_holding_every_light_red_never_looks_better_than_max_pressure(tmp_path):
+    """Keeping vehicles out of the network must not pay: with every light red, trip delay (which
+    charges vehicles waiting to enter and dropped ones), network delay and throughput are all worse."""
+    from sb3_tsc.runner import EnvFactory, EvalConfig, evaluate
+    from sb3_tsc.scenario import ScenarioConfig
+
+    env = EnvConfig(episode_s=900.0, warmup_s=0.0, seed=3)
+    config = EvalConfig(env=env, scenario=ScenarioConfig(demand="test"), controller="max-pressure")
+    mp = evaluate(config, tmp_path / "mp", progress=False)
+    red = evaluate(config, tmp_path / "red", progress=False, factory=EnvFactory(env_class=AllRedEnv))
+    assert red["arrived"] == 0 < mp["arrived"]
+    assert red["trip_delay_s"] > mp["trip_delay_s"]
+    assert red["mean_avg_delay_s"] > mp["mean_avg_delay_s"]
+    assert red["throughput_veh_h"] < mp["throughput_veh_h"]
