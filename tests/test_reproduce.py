@@ -28,6 +28,8 @@ def test_weights_runs(plan):
     assert sorted(r.params["self_weight"] for r in trains) == [0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 100.0, 1000.0]
     assert {r.params["scheme"] for r in trains} == {"s2r2l"}
     assert {r.params["seed"] for r in runs} == {0}  # the first seed only
+    baselines = {r.params["controller"]: r.key for r in runs if r.kind == "controller"}
+    assert baselines == {c: f"testing/controllers/{c}/seed0" for c in ("max-pressure", "fixed-time", "random")}  # shared with testing
     assert len(evals) == 9 and all(e.needs == (e.params["checkpoint"],) for e in evals)
     assert {e.params["checkpoint"] for e in evals} == {t.key for t in trains}
     assert all(t.params["episodes"] == 8 and t.params["episode_s"] == 3000.0 for t in trains)
@@ -40,7 +42,7 @@ def test_sensitivity_and_testing_runs(plan):
     greens = sorted(r.params["max_green_s"] for r in sens if r.kind == "evaluate")
     assert greens == [30.0, 40.0, 50.0, 60.0]
     mp = sorted(r.params["max_green_s"] for r in sens if r.kind == "controller")
-    assert mp == [30.0, 40.0, 50.0, 60.0] and {r.params["controller"] for r in sens if r.kind == "controller"} == {"max-pressure"}
+    assert mp == sorted([30.0, 40.0, 50.0, 60.0] * 3) and {r.params["controller"] for r in sens if r.kind == "controller"} == {"max-pressure", "fixed-time", "random"}
     testing = experiment_runs("testing", scale, plan)
     evals = [r for r in testing if r.kind == "evaluate"]
     assert len(evals) == 2 * 3 * 3  # configs x schemes x seeds
@@ -56,7 +58,7 @@ def test_all_is_ordered_and_deduplicated(plan):
     scale = scale_from_plan(plan, "reduced")
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
-    assert len(keys) == len(set(keys)) == 96  # 72 of section 5.6 (a random controller beside MP and fixed time) and 24 of the demand calibration
+    assert len(keys) == len(set(keys)) == 104  # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too) and 24 of the calibration
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:

@@ -253,20 +253,15 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
         data, rows = {}, []
         for n in sec.get("self_weights", []):
             dirs = [d / "test" for d in _seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "summary.json").is_file()]
-            if not dirs:
-                continue
-            series = [read_metrics_csv(d / "metrics.csv") for d in dirs]
-            data[n] = {c: np.concatenate([s[c] for s in series]) for c, _l in SERIES}
-            summaries = load_summaries(dirs)
-            row = {"self_weight": n, "seeds": len(dirs)}
-            for c, _l in SERIES:
-                q1, med, q3 = np.nanpercentile(data[n][c], [25, 50, 75])
-                row[f"{c}_median"], row[f"{c}_q1"], row[f"{c}_q3"] = float(med), float(q1), float(q3)
-            row["throughput_veh_h"] = mean_spread(s["throughput_veh_h"] for s in summaries)[0]
-            row["dropped"] = mean_spread(s["dropped"] for s in summaries)[0]
-            rows.append(row)
+            if dirs:
+                data[n] = _weight_row(rows, dirs, {"controller": "s2r2l", "self_weight": n})
         if not data:
             continue
+        seeds = {d.name for n in data for d in _seed_dirs(root / "weights" / config / f"n{n:g}")}
+        for controller in sec.get("controllers", []):  # the same test episodes under the baselines
+            dirs = [d for d in _seed_dirs(root / "testing" / "controllers" / controller) if d.name in seeds and (d / "summary.json").is_file()]
+            if dirs:
+                _weight_row(rows, dirs, {"controller": controller, "self_weight": None})
         fig, axes = plt.subplots(1, 3, figsize=(15, 4))
         labels = [f"{n:g}" for n in data]
         for ax, (column, label) in zip(axes, SERIES):
@@ -281,13 +276,28 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
             scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers",
             root / "weights" / f"fig16_weights_{config}.png",
         )
-        columns = [("self_weight", "n"), ("seeds", "seeds")]
+        columns = [("controller", "controller"), ("self_weight", "n"), ("seeds", "seeds")]
         columns += [(f"{c}_median", f"{l} median") for c, l in SERIES]
         columns += [("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped")]
         md = root / "weights" / f"weights_{config}.md"
         atomic_write_text(md, f"# S2R2L self weight sweep, config '{config}'\n\n{scale.describe()}\n\n" + markdown_table(rows, columns, digits=2))
         written += [path, write_csv(root / "weights" / f"weights_{config}.csv", rows), md]
     return written
+
+
+def _weight_row(rows: list[dict[str, Any]], dirs: list[Path], label: dict[str, Any]) -> dict[str, np.ndarray]:
+    """Append the quartiles of the per-step series of the test episodes in ``dirs``; return the series."""
+    series = [read_metrics_csv(d / "metrics.csv") for d in dirs]
+    data = {c: np.concatenate([s[c] for s in series]) for c, _l in SERIES}
+    summaries = load_summaries(dirs)
+    row = {**label, "seeds": len(dirs)}
+    for c, _l in SERIES:
+        q1, med, q3 = np.nanpercentile(data[c], [25, 50, 75])
+        row[f"{c}_median"], row[f"{c}_q1"], row[f"{c}_q3"] = float(med), float(q1), float(q3)
+    row["throughput_veh_h"] = mean_spread(s["throughput_veh_h"] for s in summaries)[0]
+    row["dropped"] = mean_spread(s["dropped"] for s in summaries)[0]
+    rows.append(row)
+    return data
 
 
 # -- sensitivity (Table 6) -----------------------------------------------------------------------------

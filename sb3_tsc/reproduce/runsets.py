@@ -155,6 +155,9 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
                     base = f"weights/{config}/n{n:g}/seed{seed}"
                     runs.append(_train(config, "s2r2l", seed, scale, f"{base}/train", demand, self_weight=float(n)))
                     runs.append(_evaluate(f"{base}/test", f"{base}/train", scale, seed, demand))
+        for controller in sec.get("controllers", []):
+            for seed in seeds:  # the test episodes of the scheme comparison, shared with it
+                runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed, demand))
     elif name == "training":
         for config in sec["configs"]:
             for scheme in sec["schemes"]:
