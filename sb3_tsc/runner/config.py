@@ -132,22 +132,11 @@ class TrainConfig:
         return int(np.random.SeedSequence([int(self.seed), 7919, index]).generate_state(1)[0] % (2**31 - 1))
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["env"] = self.env.to_dict()
-        d["learner"] = self.learner.to_dict()
-        return d
+        return nested_to_dict(self, ("env", "learner"))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "TrainConfig":
-        data = dict(data)
-        reject_unknown_keys({f.name for f in fields(cls)}, data, "training")
-        env = data.pop("env", {})
-        learner = data.pop("learner", {})
-        return cls(
-            env=EnvConfig.from_dict(env) if isinstance(env, dict) else env,
-            learner=LearnerConfig.from_dict(learner) if isinstance(learner, dict) else learner,
-            **data,
-        )
+        return nested_from_dict(cls, data, "training", {"env": EnvConfig, "learner": LearnerConfig})
 
     def with_overrides(self, **changes: Any) -> "TrainConfig":
         """A copy with top-level fields changed (None: unchanged) and ``env``/``learner`` merged.
@@ -167,6 +156,24 @@ class TrainConfig:
     def grid_scenario(self, demand: str) -> GridScenario:
         """The built-in grid of this run with the built-in schedule ``demand``."""
         return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=schedule_by_name(demand))
+
+
+def nested_to_dict(config: Any, parts: tuple[str, ...]) -> dict[str, Any]:
+    """``asdict`` of a run configuration, its sub-configurations in their own ``to_dict`` form."""
+    d = asdict(config)
+    for name in parts:
+        d[name] = getattr(config, name).to_dict()
+    return d
+
+
+def nested_from_dict(cls: type, data: dict[str, Any], where: str, parts: dict[str, type]) -> Any:
+    """``cls`` from a dict, unknown keys refused, the sub-dicts of ``parts`` built by their own ``from_dict``."""
+    data = dict(data)
+    reject_unknown_keys({f.name for f in fields(cls)}, data, where)
+    for name, part in parts.items():
+        if isinstance(data.get(name), dict):
+            data[name] = part.from_dict(data[name])
+    return cls(**data)
 
 
 def merged(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
@@ -270,19 +277,8 @@ class EvalConfig:
         return cls(env=env_config, scenario=scenario, checkpoint=str(checkpoint), label=label or train.scheme, record_activations=record_activations)
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["env"] = self.env.to_dict()
-        d["scenario"] = self.scenario.to_dict()
-        return d
+        return nested_to_dict(self, ("env", "scenario"))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "EvalConfig":
-        data = dict(data)
-        reject_unknown_keys({f.name for f in fields(cls)}, data, "evaluation")
-        env = data.pop("env", {})
-        scenario = data.pop("scenario", {})
-        return cls(
-            env=EnvConfig.from_dict(env) if isinstance(env, dict) else env,
-            scenario=ScenarioConfig.from_dict(scenario) if isinstance(scenario, dict) else scenario,
-            **data,
-        )
+        return nested_from_dict(cls, data, "evaluation", {"env": EnvConfig, "scenario": ScenarioConfig})

@@ -11,10 +11,12 @@ learner ``losses/<agent>/loss``, ``losses/<agent>/td_error_abs``, ``charts/<agen
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
 from pathlib import Path
 from typing import Any
+
+from sb3_tsc.metrics import atomic_write_text
 
 EPISODE_COLUMNS = [
     "episode",
@@ -73,12 +75,11 @@ class RunLogger:
         if self.csv_path.is_file():
             with self.csv_path.open() as f:
                 rows = [r for r in csv.DictReader(f) if int(r["episode"]) < first_episode]
-        tmp = self.csv_path.with_name(self.csv_path.name + ".tmp")
-        with tmp.open("w", newline="") as f:  # replaced in one step: a kill here loses no episode
-            writer = csv.DictWriter(f, fieldnames=EPISODE_COLUMNS, restval="", extrasaction="ignore")
-            writer.writeheader()
-            writer.writerows(rows)
-        os.replace(tmp, self.csv_path)
+        text = io.StringIO()
+        writer = csv.DictWriter(text, fieldnames=EPISODE_COLUMNS, restval="", extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+        atomic_write_text(self.csv_path, text.getvalue())  # replaced in one step: a kill here loses no episode
         self.writer = SummaryWriter(log_dir=str(Path(run_dir) / "tb"), purge_step=purge_step)
 
     def learner(self, agent: str, stats: dict[str, float], epsilon: float, step: int) -> None:
