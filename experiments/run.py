@@ -254,9 +254,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     plan = load_plan(args.plan)
     scale = scale_from_plan(plan, args.scale)
-    runs = plan_runs(args.experiments, scale, plan)
     out = Path(args.out)
     check_executor(args.executor, args.address)
+    if "search" in args.experiments:  # its own protocol: it proposes runs as the trials finish
+        from sb3_tsc.reproduce.search import Search
+
+        if args.executor != "local":
+            raise ConfigError("reproduce search runs on local processes; drop --executor ray")
+        print(f"written: {Search(plan, scale, out, CONFIGS, workers=args.workers).run()}")
+        args.experiments = [e for e in args.experiments if e != "search"]
+        if not args.experiments:
+            return 0
+    runs = plan_runs(args.experiments, scale, plan)
     where = "Ray" if args.executor == "ray" else "local"
     print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} {where} worker(s), into {out}", flush=True)
     status = execute(runs, out, CONFIGS, workers=args.workers, executor=args.executor, address=args.address)
@@ -308,7 +317,7 @@ def make_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=cmd_evaluate)
 
     rp = sub.add_parser("reproduce", help="the experiments of thesis section 5.6 (skips runs already finished)")
-    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "all"])
+    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "all", "search"])
     rp.add_argument("--scale", default="reduced", help="quick, reduced (default) or paper")
     rp.add_argument("--out", default="results", help="results root (default results/)")
     rp.add_argument("--workers", type=_positive(int), help="parallel runs (default: one per core, or the Ray cluster's CPUs)")

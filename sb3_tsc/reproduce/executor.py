@@ -48,7 +48,7 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
     if run.kind == "train":
         return load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
             scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
-        )
+        ).with_overrides(**p.get("overrides", {}))
     env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
     if "max_green_s" in p:
         env["timing"] = {"max_green_s": p["max_green_s"]}
