@@ -121,6 +121,8 @@ def test_quick_testing_end_to_end(tmp_path):
         "table5_queue_thesis.md",
         "fig18_test_timeseries_thesis.png",
         "fig19_normalised_thesis.png",
+        "headline.csv",
+        "headline.md",
     ):
         assert (out / "testing" / name).is_file(), name
     table = (out / "testing" / "table4_delay_thesis.md").read_text()

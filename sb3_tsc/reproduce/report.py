@@ -7,6 +7,7 @@ one section per experiment of thesis 5.6, each writing its tables and figures to
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -15,9 +16,11 @@ import numpy as np
 
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.calibration import report_calibration
-from sb3_tsc.reproduce.runsets import Scale
+from sb3_tsc.reproduce.headline import report_headline
+from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.tables import (
     METRICS,
+    ci95,
     intersection_table,
     load_summaries,
     markdown_table,
@@ -73,11 +76,13 @@ def testing_groups(root: Path, config: str) -> dict[str, list[dict[str, Any]]]:
     return groups
 
 
-def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_testing(root: Path, scale: Scale, plan: dict[str, Any], section: str = "testing") -> list[Path]:
+    """Tables 4 and 5, Figs. 18 and 19, the summary and the headline of the configs of ``plan[section]``."""
     written: list[Path] = []
     out = root / "testing"
     summary_rows = []
-    for config in plan.get("testing", {}).get("configs", []):
+    configs = plan.get(section, {}).get("configs", [])
+    for config in configs:
         groups = testing_groups(root, config)
         if not any(s in groups for s in SCHEMES):
             continue
@@ -103,17 +108,18 @@ def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
                     for s in SCHEMES:
                         row[f"thesis_{s}_vs_mp_pct"] = (mp - float(r[f"{s}_{ref_suffix}"])) / mp * 100.0
             written.append(write_csv(out / f"{table}_{config}.csv", rows))
+            shown = [{**row, **{c: _with_ci(row, c) for c in cols}} for row in rows]
             columns = [("intersection", "")] + [(c, c.upper() if c in SCHEMES else "MP") for c in cols]
             columns += [(f"{s}_vs_max-pressure_pct", f"{s.upper()} vs MP %") for s in SCHEMES if s in groups]
             columns += [(f"thesis_{s}_vs_mp_pct", f"thesis {s.upper()} vs MP %") for s in SCHEMES]
             unit = "s/veh" if quantity == "delay_s" else "veh"
             head = (
                 f"# {'Table 4: intersection-level average delay' if quantity == 'delay_s' else 'Table 5: intersection-level average queue'} "
-                f"({unit}), config '{config}'\n\nMean over {len(groups['max-pressure'])} seed(s); {scale.describe()}. "
-                "% improvement = (MP - scheme) / MP x 100, positive = better than Max Pressure.\n\n"
+                f"({unit}), config '{config}'\n\nMean ± 95 % CI (Student t) over {len(groups['max-pressure'])} seed(s); {scale.describe()}. "
+                "% improvement = (MP - scheme) / MP x 100 of the means, positive = better than Max Pressure.\n\n"
             )
             md = out / f"{table}_{config}.md"
-            atomic_write_text(md, head + markdown_table(rows, columns))
+            atomic_write_text(md, head + markdown_table(shown, columns))
             written.append(md)
         written += _figure_testing(root, config, groups, scale)
     if summary_rows:
@@ -124,7 +130,16 @@ def report_testing(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
         md = out / "summary.md"
         atomic_write_text(md, f"# Test demand, whole episode: mean and sd over seeds\n\n{scale.describe()}\n\n" + markdown_table(summary_rows, columns))
         written.append(md)
+    written += report_headline(root, scale, configs)
     return written
+
+
+def _with_ci(row: dict[str, Any], name: str) -> str:
+    """``mean ± half-width`` of one column of an intersection table (mean alone for one seed)."""
+    mean, half = row[name], row.get(f"{name}_ci95", float("nan"))
+    if math.isnan(mean):
+        return "n/a"
+    return f"{mean:.1f} ± {half:.1f}" if math.isfinite(half) else f"{mean:.1f}"
 
 
 def _moving_mean(y: np.ndarray, k: int) -> np.ndarray:
@@ -142,6 +157,19 @@ def _mean_series(folders: list[Path], column: str) -> tuple[np.ndarray, np.ndarr
     return series[0]["time_s"][:n], np.nanmean([s[column][:n] for s in series], axis=0)
 
 
+def _smoothed_band(folders: list[Path], column: str, window_s: float = 300.0) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Time, mean over seeds of each seed's moving mean, and the 95 % CI half-width at each time."""
+    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "summary.json").is_file()]
+    if not series:
+        return None
+    n = min(len(s["time_s"]) for s in series)
+    t = series[0]["time_s"][:n]
+    k = max(1, int(window_s / max(1.0, t[1] - t[0]))) if n > 1 else 1
+    smooth = np.array([_moving_mean(s[column][:n], k) for s in series])
+    half = np.array([ci95(smooth[:, i])[1] for i in range(n)]) if len(series) > 1 else np.full(n, np.nan)
+    return t, smooth.mean(axis=0), half
+
+
 def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Scale) -> list[Path]:
     plt = _plt()
     written = []
@@ -151,12 +179,12 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     for ax, (column, label) in zip(axes, SERIES):
         for name, dirs in folders.items():
-            got = _mean_series(dirs, column)
+            got = _smoothed_band(dirs, column)  # 5-minute moving mean to make the periods readable
             if got is not None:
-                t, y = got
-                # 5-minute moving mean to make the periods readable
-                k = max(1, int(300 / max(1.0, t[1] - t[0]))) if len(t) > 1 else 1
-                ax.plot(t, _moving_mean(y, k), label=name, lw=1)
+                t, y, half = got
+                (line,) = ax.plot(t, y, label=name, lw=1)
+                if np.isfinite(half).any():
+                    ax.fill_between(t, y - half, y + half, color=line.get_color(), alpha=0.15, lw=0)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(ncol=5, fontsize=8)
@@ -165,7 +193,7 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
         _save(
             fig,
             f"Test demand: three metrics over the episode (config '{config}', mean over seeds)",
-            scale.describe() + "; 300 s moving mean",
+            scale.describe() + "; 300 s moving mean; bands: 95 % CI over seeds",
             root / "testing" / f"fig18_test_timeseries_{config}.png",
         )
     )
@@ -380,6 +408,7 @@ def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
 REPORTS = {
     "calibration": report_calibration,
     "testing": report_testing,
+    "fullscale": functools.partial(report_testing, section="fullscale"),
     "training": report_training,
     "weights": report_weights,
     "sensitivity": report_sensitivity,
@@ -389,7 +418,7 @@ REPORTS = {
 
 def write_reports(experiments: list[str], root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
     """Write the tables and figures of ``experiments`` from the runs finished under ``root``."""
-    names = list(REPORTS) if "all" in experiments else experiments
+    names = list(ALL_ORDER) if "all" in experiments else experiments
     written: list[Path] = []
     for name in names:
         written += REPORTS[name](Path(root), scale, plan)

@@ -16,7 +16,7 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.scenario import TEST_SCHEDULE
 
-EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne")
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale")
 KINDS = ("train", "evaluate", "controller")
 
 
@@ -163,7 +163,7 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
             for scheme in sec["schemes"]:
                 for seed in seeds:
                     runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed), demand))
-    elif name == "testing":
+    elif name in ("testing", "fullscale"):  # fullscale: the testing runs of a smaller selection, for the paper scale
         for config in sec["configs"]:
             for scheme in sec["schemes"]:
                 for seed in seeds:

@@ -56,6 +56,19 @@ def mean_spread(values: Iterable[float]) -> tuple[float, float, int]:
     return float(vals.mean()), float(vals.std(ddof=1)) if vals.size > 1 else 0.0, int(vals.size)
 
 
+def ci95(values: Iterable[float]) -> tuple[float, float, int]:
+    """Mean, half-width of the Student-t 95 % interval of the mean (nan below 2 values) and count."""
+    from scipy import stats
+
+    vals = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if vals.size == 0:
+        return float("nan"), float("nan"), 0
+    if vals.size < 2:
+        return float(vals.mean()), float("nan"), 1
+    half = float(stats.t.ppf(0.975, vals.size - 1) * vals.std(ddof=1) / math.sqrt(vals.size))
+    return float(vals.mean()), half, int(vals.size)
+
+
 def load_summaries(folders: Iterable[Path]) -> list[dict[str, Any]]:
     """The ``summary.json`` of every folder that has one."""
     out = []
@@ -93,6 +106,7 @@ def intersection_table(groups: dict[str, list[dict[str, Any]]], quantity: str, b
             else:
                 vals = [r["intersections"][agent][quantity] for r in runs if agent in r["intersections"]]
             row[name], row[f"{name}_sd"], _n = mean_spread(vals)
+            row[f"{name}_ci95"] = ci95(vals)[1]
         for name in groups:
             if name != baseline and baseline in groups:
                 row[f"{name}_vs_{baseline}_pct"] = improvement_pct(row[baseline], row[name])
