@@ -63,3 +63,41 @@ def test_unknown_executor_and_stray_address_are_config_errors():
         make_backend("slurm")
     with pytest.raises(ConfigError, match="--address is for --executor ray"):
         make_backend("local", address="auto")
+
+
+def _finished_training(root: Path, learning_rate: float) -> tuple[RunSpec, RunSpec]:
+    """A finished training run folder (as the executor leaves it) and a finished evaluation of it."""
+    from sb3_tsc.reproduce.executor import run_config
+
+    train = RunSpec("t/train", "train", {"config": "tuned", "scheme": "idql", "seed": 0, "episodes": 1, "episode_s": 600.0})
+    folder = root / train.key
+    folder.mkdir(parents=True)
+    saved = run_config(train, root, CONFIGS).with_overrides(learner={"learning_rate": learning_rate}).to_dict()
+    (folder / "config.json").write_text(json.dumps({"train": saved}))
+    (folder / "run.json").write_text(json.dumps({"status": "finished", "kind": "train", "params": train.params}))
+    test = RunSpec("t/test", "evaluate", {"checkpoint": train.key, "seconds": 600.0, "seed": 0}, (train.key,))
+    (root / test.key).mkdir(parents=True)
+    (root / test.key / "run.json").write_text(json.dumps({"status": "finished", "kind": "evaluate", "params": test.params}))
+    return train, test
+
+
+def test_a_training_made_with_an_edited_config_is_not_taken_for_finished(tmp_path):
+    from sb3_tsc.reproduce.executor import Schedule, run_config, run_status
+
+    same = run_config(RunSpec("x", "train", {"config": "tuned", "scheme": "idql", "seed": 0, "episodes": 1, "episode_s": 600.0}), tmp_path, CONFIGS)
+    train, test = _finished_training(tmp_path / "same", same.learner.learning_rate)
+    assert run_status(tmp_path / "same", train, CONFIGS) == "finished"
+    schedule = Schedule([train, test], tmp_path / "same", echo=False, configs_dir=CONFIGS)
+    assert not schedule.pending
+    train, test = _finished_training(tmp_path / "edited", same.learner.learning_rate * 2)
+    with pytest.raises(ConfigError, match=r"tuned\.toml gives now \(learner\)"):
+        run_status(tmp_path / "edited", train, CONFIGS)
+
+
+def test_the_runs_needing_a_rerun_run_again(tmp_path):
+    from sb3_tsc.reproduce.executor import Schedule
+
+    train, test = _finished_training(tmp_path, 1e-3)
+    (tmp_path / train.key / "run.json").unlink()  # the training is to run again
+    schedule = Schedule([train, test], tmp_path, echo=False, configs_dir=CONFIGS)
+    assert set(schedule.pending) == {train.key, test.key}

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env import EnvConfig
+from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.runsets import RunSpec
@@ -25,16 +26,27 @@ from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 FINISHED = "finished"
 
 
-def run_status(root: Path, run: RunSpec) -> str | None:
-    """``finished``, ``failed`` or None (not run, or interrupted)."""
+def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str | None:
+    """``finished``, ``failed`` or None (not run, or interrupted).
+
+    With ``configs_dir``, a finished training is also checked against what its configuration
+    file gives today, so an edited ``tuned.toml`` is never taken for the finished run.
+    """
     marker = Path(root) / run.key / "run.json"
     if not marker.is_file():
         return None
     data = json.loads(marker.read_text())
     if data.get("params") != _jsonable(run.params):
-        from sb3_tsc.errors import ConfigError
-
         raise ConfigError(f"'{marker.parent}' holds a run with other settings; choose another --out or remove it")
+    if data.get("status") == FINISHED and run.kind == "train" and configs_dir is not None:
+        saved = json.loads((marker.parent / "config.json").read_text())["train"]
+        expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
+        changed = sorted(k for k in set(saved) | set(expected) if saved.get(k) != expected.get(k))
+        if changed:
+            raise ConfigError(
+                f"'{marker.parent}' was trained with other settings than {run.params['config']}.toml gives now "
+                f"({', '.join(changed)}); remove the folder (its evaluations rerun with it) or choose another --out"
+            )
     return data.get("status")
 
 
@@ -115,7 +127,7 @@ def execute(
         Ray cluster address (``executor='ray'`` only; default: start a local Ray instance).
     """
     root = Path(absolute_root(root))
-    schedule = Schedule(runs, root, echo)
+    schedule = Schedule(runs, root, echo, Path(configs_dir))
     if not schedule.pending:
         return schedule.status
     backend = make_backend(executor, workers, address)
@@ -143,16 +155,19 @@ class Schedule:
         Results root (absolute).
     echo:
         Print one line per finished, failed or skipped run.
+    configs_dir:
+        Folder of the training configurations (finished trainings are checked against them).
     """
 
-    def __init__(self, runs: list[RunSpec], root: Path, echo: bool) -> None:
+    def __init__(self, runs: list[RunSpec], root: Path, echo: bool, configs_dir: Path | None = None) -> None:
         self.root = root
         self.echo = echo
         self.status: dict[str, str] = {}
         self.pending: dict[str, RunSpec] = {}
         self.running: dict[Any, RunSpec] = {}
         for run in runs:
-            if run_status(root, run) == FINISHED:
+            # a run whose inputs run again runs again too (needs come before the runs needing them)
+            if run_status(root, run, configs_dir) == FINISHED and not any(k in self.pending for k in run.needs):
                 self.status[run.key] = "skipped (finished)"
             else:
                 self.pending[run.key] = run
