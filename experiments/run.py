@@ -309,7 +309,11 @@ def make_parser() -> argparse.ArgumentParser:
     tr.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="one recorded episode of a controller or of trained learners")
-    ev.add_argument("--controller", help=f"max-pressure, fixed-time or random (default {EVAL.controller})")
+    ev.add_argument(
+        "--controller",
+        help=f"max-pressure (thesis equations 5.1-5.3, on edges), max-pressure-lane (on lanes; the stronger benchmark with turn lanes), "
+        f"fixed-time or random (default {EVAL.controller})",
+    )
     ev.add_argument("--checkpoint", metavar="DIR", help="evaluate the trained learners of a training run (greedy)")
     ev.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")
     _add_episode_args(ev, default_seconds=f"{ENV.episode_s:g}; with --checkpoint the run's")

@@ -161,3 +161,72 @@ def test_holding_every_light_red_never_looks_better_than_max_pressure(tmp_path):
     assert red["trip_delay_s"] > mp["trip_delay_s"]
     assert red["mean_avg_delay_s"] > mp["mean_avg_delay_s"]
     assert red["throughput_veh_h"] < mp["throughput_veh_h"]
+
+
+class _LaneEnv:
+    """Just what LaneMaxPressure reads: lights, the probe's lane index, halting counts, timers."""
+
+    def __init__(self, halting: dict[str, float], current: int = 0, must_switch: bool = False) -> None:
+        from types import SimpleNamespace
+
+        from sb3_tsc.env.topology import TrafficLightSpec
+
+        lanes = ["s_0", "s_1", "w_0", "n_out_0", "e_out_0", "e_out_1"]
+        # link 0: s_0 -> n_out_0 (through); link 1: s_1 -> e_out_0 (left); link 2: w_0 -> e_out_1 (through)
+        links = [(0, "s_0", "n_out_0"), (1, "s_1", "e_out_0"), (2, "w_0", "e_out_1")]
+        # stage 0: south through protected, its left permissive; stage 1: protected left only; stage 2: west through
+        spec = TrafficLightSpec("J", ["Ggr", "rGr", "rrG"], ["s_0", "s_1", "w_0"], {}, [], {}, [], [], {}, (0.0, 0.0), links=links)
+        self.lights = {"J": spec}
+        self.probe = SimpleNamespace(index={lane: k for k, lane in enumerate(lanes)})
+        self.snapshot = SimpleNamespace(lane_halting=np.array([halting.get(lane, 0.0) for lane in lanes]))
+        self.timers = {"J": SimpleNamespace(stage=current, must_switch=must_switch)}
+
+
+def test_lane_pressure_by_hand():
+    from sb3_tsc.controllers import LaneMaxPressure
+
+    env = _LaneEnv({"s_0": 6, "s_1": 8, "w_0": 9, "n_out_0": 2, "e_out_0": 1, "e_out_1": 4})
+    mp = LaneMaxPressure(permissive_weight=0.5)
+    mp.reset(env)
+    # stage 0: (6 - 2) + 0.5 (8 - 1) = 7.5; stage 1: 8 - 1 = 7; stage 2: 9 - 4 = 5
+    assert mp.stage_pressures(env, "J") == pytest.approx([7.5, 7.0, 5.0])
+    assert mp.act(env) == {"J": 0}
+    # a long protected-left queue wins over the through stage that lets it go only in gaps
+    env = _LaneEnv({"s_0": 1, "s_1": 12, "n_out_0": 0})
+    mp.reset(env)
+    assert mp.stage_pressures(env, "J") == pytest.approx([7.0, 12.0, 0.0]) and mp.act(env) == {"J": 1}
+    # with permissive links weighed like protected ones the protected-left stage could never win
+    full = LaneMaxPressure(permissive_weight=1.0)
+    full.reset(env)
+    assert full.stage_pressures(env, "J")[0] >= full.stage_pressures(env, "J")[1]
+    # a stage that must end is excluded; ties keep the current stage
+    env = _LaneEnv({"s_1": 12}, current=1, must_switch=True)
+    mp.reset(env)
+    assert mp.act(env) == {"J": 0}
+    env = _LaneEnv({"s_0": 5, "w_0": 5}, current=2)
+    mp.reset(env)
+    assert mp.act(env) == {"J": 2}
+    with pytest.raises(ConfigError, match="permissive_weight"):
+        LaneMaxPressure(permissive_weight=1.5)
+
+
+def test_lane_max_pressure_reads_every_link_of_the_grid(lights):
+    from sb3_tsc.controllers import LaneMaxPressure
+
+    env = make_env(GridScenario(), EnvConfig(episode_s=600.0, warmup_s=0.0, seed=1))
+    try:
+        env.reset()
+        mp = make_controller("max-pressure-lane")
+        assert isinstance(mp, LaneMaxPressure)
+        mp.reset(env)
+        for _ in range(60):  # let queues build up
+            env.step(mp.act(env))
+        h, idx = env.snapshot.lane_halting, env.probe.index
+        assert h.sum() > 0
+        for agent, spec in env.lights.items():
+            assert len(spec.links) == len(spec.stages[0])  # one connection per link index on the grid
+            weight = {"G": 1.0, "g": 0.5}
+            by_hand = [sum(weight.get(state[k], 0.0) * (h[idx[i]] - h[idx[o]]) for k, i, o in spec.links) for state in spec.stages]
+            assert mp.stage_pressures(env, agent) == pytest.approx(by_hand)
+    finally:
+        env.close()

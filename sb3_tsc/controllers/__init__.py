@@ -1,4 +1,4 @@
-"""Rule-based controllers: the Max Pressure benchmark, fixed time and random.
+"""Rule-based controllers: Max Pressure (on edges, the thesis's; on lanes), fixed time and random.
 
 A controller reads the environment's public state (queues, turning proportions, stage timers)
 and returns one stage request per agent; the environment applies the same min/max green and
@@ -7,11 +7,11 @@ yellow rules to every controller.
 
 from sb3_tsc.controllers.base import Controller
 from sb3_tsc.controllers.fixed_time import FixedTime
-from sb3_tsc.controllers.max_pressure import MaxPressure
+from sb3_tsc.controllers.max_pressure import LaneMaxPressure, MaxPressure
 from sb3_tsc.controllers.random_stage import RandomStage
 from sb3_tsc.errors import ConfigError
 
-CONTROLLERS = {"max-pressure": MaxPressure, "fixed-time": FixedTime, "random": RandomStage}
+CONTROLLERS = {"max-pressure": MaxPressure, "max-pressure-lane": LaneMaxPressure, "fixed-time": FixedTime, "random": RandomStage}
 
 
 def make_controller(name: str, **kwargs) -> Controller:
@@ -23,4 +23,4 @@ def make_controller(name: str, **kwargs) -> Controller:
     return cls(**kwargs)
 
 
-__all__ = ["Controller", "MaxPressure", "FixedTime", "RandomStage", "CONTROLLERS", "make_controller"]
+__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "FixedTime", "RandomStage", "CONTROLLERS", "make_controller"]

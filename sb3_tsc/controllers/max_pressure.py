@@ -1,4 +1,6 @@
-"""Max Pressure control (Varaiya 2013, in the notation of thesis equations 5.1 to 5.3).
+"""Max Pressure control (Varaiya 2013): on edges, in the notation of thesis equations 5.1 to 5.3
+(``MaxPressure``, the thesis grid's benchmark), and on lanes (``LaneMaxPressure``, for networks
+with turn lanes).
 
 For a movement from incoming edge l to outgoing edge m,
 
@@ -21,6 +23,8 @@ and the downstream terms of the two stages are the same, this reduces to longest
 from __future__ import annotations
 
 from typing import Any
+
+import numpy as np
 
 
 class MaxPressure:
@@ -74,20 +78,76 @@ class MaxPressure:
         return [sum(weights[mv] for mv in moves) for moves in stages]
 
     def choose(self, pressures: list[float], current: int, must_switch: bool) -> int:
-        """Stage of highest pressure; the current one wins ties; excluded when it must end.
-
-        Pressures within a relative 1e-9 of the best count as tied, so that sums of the same
-        terms in another order do not decide a switch.
-        """
-        candidates = [k for k in range(len(pressures)) if not (must_switch and k == current)] or [current]
-        best = max(pressures[k] for k in candidates)
-        tol = 1e-9 * max(1.0, abs(best))
-        tied = [k for k in candidates if pressures[k] >= best - tol]
-        return current if current in tied else tied[0]
+        """See :func:`choose_stage`."""
+        return choose_stage(pressures, current, must_switch)
 
     def act(self, env: Any) -> dict[str, int]:
         requests = {}
         downstream: dict[str, float] = {}
         for agent, timer in env.timers.items():
-            requests[agent] = self.choose(self.stage_pressures(env, agent, downstream), timer.stage, timer.must_switch)
+            requests[agent] = choose_stage(self.stage_pressures(env, agent, downstream), timer.stage, timer.must_switch)
         return requests
+
+
+def choose_stage(pressures: list[float], current: int, must_switch: bool) -> int:
+    """Stage of highest pressure; the current one wins ties; excluded when it must end.
+
+    Pressures within a relative 1e-9 of the best count as tied, so that sums of the same
+    terms in another order do not decide a switch.
+    """
+    candidates = [k for k in range(len(pressures)) if not (must_switch and k == current)] or [current]
+    best = max(pressures[k] for k in candidates)
+    tol = 1e-9 * max(1.0, abs(best))
+    tied = [k for k in candidates if pressures[k] >= best - tol]
+    return current if current in tied else tied[0]
+
+
+class LaneMaxPressure:
+    """Max Pressure on lanes (Varaiya 2013, with lane queues as in MPLight / PressLight).
+
+    The pressure of a controlled link from in-lane i to out-lane j is ``q_i - q_j``: the halting
+    vehicles of i within the detection range minus those of j within the detection range of j's
+    end. Where j enters another light, each of j's links carries j's whole queue, so their mean
+    is ``q_j``; where j leaves the network, ``q_j`` is what spills back from its exit. A stage's
+    pressure is the sum over its green links, a permissive link (``g``: yields to opposing
+    traffic) weighted by ``permissive_weight``, so a protected-left stage can win over the
+    through stage that lets the same lefts go only when there is a gap. Ties keep the current
+    stage; a stage that must end is excluded.
+
+    Parameters
+    ----------
+    permissive_weight:
+        Weight of a permissive (``g``) link's pressure, in [0, 1]; protected (``G``) links weigh 1.
+    """
+
+    def __init__(self, permissive_weight: float = 0.5) -> None:
+        if not 0.0 <= float(permissive_weight) <= 1.0:
+            from sb3_tsc.errors import ConfigError
+
+            raise ConfigError(f"permissive_weight {permissive_weight} is outside [0, 1]; give a weight between 0 and 1")
+        self.permissive_weight = float(permissive_weight)
+        self._stages: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+
+    def reset(self, env: Any) -> None:
+        index = env.probe.index
+        self._stages = {}
+        for agent, spec in env.lights.items():
+            per_stage = []
+            for state in spec.stages:
+                green = [(i, o, 1.0 if state[k] == "G" else self.permissive_weight) for k, i, o in spec.links if state[k] in "Gg"]
+                per_stage.append(
+                    (
+                        np.array([index[i] for i, _o, _w in green], dtype=np.intp),
+                        np.array([index[o] for _i, o, _w in green], dtype=np.intp),
+                        np.array([w for _i, _o, w in green], dtype=np.float64),
+                    )
+                )
+            self._stages[agent] = per_stage
+
+    def stage_pressures(self, env: Any, agent: str) -> list[float]:
+        """Pressure of each stage of ``agent``."""
+        halting = env.snapshot.lane_halting
+        return [float(np.dot(w, halting[i] - halting[o])) for i, o, w in self._stages[agent]]
+
+    def act(self, env: Any) -> dict[str, int]:
+        return {agent: choose_stage(self.stage_pressures(env, agent), timer.stage, timer.must_switch) for agent, timer in env.timers.items()}

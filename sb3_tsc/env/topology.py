@@ -40,6 +40,8 @@ class TrafficLightSpec:
     """Lanes of every incoming and outgoing edge."""
     position: tuple[float, float]
     neighbours: list[str] = field(default_factory=list)
+    links: list[tuple[int, str, str]] = field(default_factory=list)
+    """Every controlled connection: (link index, incoming lane, outgoing lane)."""
 
     @property
     def n_stages(self) -> int:
@@ -103,6 +105,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
     incoming: list[str] = []
     lengths: dict[str, float] = {}
     movement_links: dict[tuple[str, str], list[int]] = {}
+    links: list[tuple[int, str, str]] = []
     edge_lanes: dict[str, list[str]] = {}
     in_edges: list[str] = []
     out_edges: list[str] = []
@@ -119,6 +122,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
             for lane in edge.getLanes():
                 lengths.setdefault(lane.getID(), lane.getLength())
         movement_links.setdefault((ein.getID(), eout.getID()), []).append(link)
+        links.append((int(link), lane_id, out_lane.getID()))
         if junction_xy is None:
             junction_xy = ein.getToNode().getCoord()
     bad = [len(s) for s in stages if len(s) <= max(max(v) for v in movement_links.values())]
@@ -135,6 +139,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
         outgoing_edges=out_edges,
         edge_lanes=edge_lanes,
         position=(float(junction_xy[0]), float(junction_xy[1])) if junction_xy else (0.0, 0.0),
+        links=links,
     )
 
 

@@ -196,7 +196,7 @@ def load_config(path: str | Path) -> TrainConfig:
     return TrainConfig.from_dict(data)
 
 
-CONTROLLER_NAMES = ("max-pressure", "fixed-time", "random")
+CONTROLLER_NAMES = ("max-pressure", "max-pressure-lane", "fixed-time", "random")
 DEFAULT_COMPARE_SECONDS = 4000.0
 """Episode length of a comparison of controllers unless another is given."""
 
@@ -212,7 +212,9 @@ class EvalConfig:
     scenario:
         What is simulated.
     controller:
-        ``max-pressure``, ``fixed-time`` or ``random``; ignored when ``checkpoint`` is set.
+        ``max-pressure`` (thesis equations 5.1-5.3 on edges), ``max-pressure-lane`` (on lanes: the
+        stronger benchmark where approaches have turn lanes), ``fixed-time`` or ``random``;
+        ignored when ``checkpoint`` is set.
     cycle_s:
         Fixed-time cycle length.
     checkpoint:
