@@ -41,13 +41,21 @@ def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str
     if data.get("status") == FINISHED and run.kind == "train" and configs_dir is not None:
         saved = json.loads((marker.parent / "config.json").read_text())["train"]
         expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
-        changed = sorted(k for k in set(saved) | set(expected) if saved.get(k) != expected.get(k))
+        changed = sorted(k for k in saved if _differs(saved[k], expected.get(k)))
         if changed:
             raise ConfigError(
                 f"'{marker.parent}' was trained with other settings than {run.params['config']}.toml gives now "
                 f"({', '.join(changed)}); remove the folder (its evaluations rerun with it) or choose another --out"
             )
     return data.get("status")
+
+
+def _differs(saved: Any, expected: Any) -> bool:
+    """True if a saved setting differs from the expected one; keys the saved run does not have
+    are settings added since, which keep the earlier behaviour at their defaults."""
+    if isinstance(saved, dict) and isinstance(expected, dict):
+        return any(_differs(v, expected.get(k)) for k, v in saved.items())
+    return saved != expected
 
 
 def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
