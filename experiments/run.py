@@ -139,6 +139,9 @@ def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
             sumocfg=args.sumocfg,
         )
     )
+    horizon = scenario.horizon_s() if args.seconds is None else None
+    if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
+        defaults = {**defaults, "episode_s": horizon}
     env = EnvConfig.from_dict({**defaults, **_env_changes(args), **_given(seed=args.seed)})
     return EvalConfig(env=env, scenario=scenario, **_given(controller=getattr(args, "controller", None), cycle_s=args.cycle_s))
 

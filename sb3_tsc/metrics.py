@@ -91,8 +91,11 @@ class EpisodeRecorder:
                 writer.writerow({k: ("" if math.isnan(v) else round(v, 4)) for k, v in row.items()})
         os.replace(tmp, path)
 
-    def summary(self, trips: dict[str, float] | None = None, max_depart_delay_s: float | None = None) -> dict[str, Any]:
-        """Episode means, end-of-episode totals, trip-level delay and the per-intersection table."""
+    def summary(self, trips: dict[str, float] | None = None, max_depart_delay_s: float | None = None, begin_s: float = 0.0) -> dict[str, Any]:
+        """Episode means, end-of-episode totals, trip-level delay and the per-intersection table.
+
+        Throughput is the vehicles arrived since the episode began (``begin_s``) per simulated hour.
+        """
         if not self.rows:
             raise ValueError("no control step was recorded")
         last = self.rows[-1]
@@ -112,7 +115,7 @@ class EpisodeRecorder:
                 "teleports": int(last["teleports"]),
             }
         )
-        hours = last["time_s"] / 3600.0
+        hours = (last["time_s"] - begin_s) / 3600.0
         out["throughput_veh_h"] = out["arrived"] / hours if hours > 0 else float("nan")
         if trips is not None:
             out.update(trips)

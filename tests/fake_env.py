@@ -41,6 +41,7 @@ class FakeSignalEnv(ParallelEnv):
         self.time_losses: list[float] = []
         self.episode_seed: int | None = None
         self.time_s = 0.0
+        self.begin_s = 0.0
         self.step_metrics: dict[str, float] = {}
         self.steps = 0
         self.last_rewards = {a: 0.0 for a in AGENTS}
@@ -55,6 +56,10 @@ class FakeSignalEnv(ParallelEnv):
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {a: np.array([self.steps % 2, k / 2, self.last_rewards[a]], dtype=np.float32) for k, a in enumerate(AGENTS)}
+
+    @property
+    def elapsed_s(self) -> float:
+        return self.time_s - self.begin_s
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         self.episode_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))

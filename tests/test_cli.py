@@ -148,3 +148,29 @@ def test_sumocfg_scenario(tmp_path, grid_net):
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "cfg" / "summary.json").read_text())
     assert summary["arrived"] > 0 and summary["intersections"]["X11"]["queue_veh"] >= 0
+
+
+def test_time_counts_from_the_scenarios_begin(tmp_path, grid_net):
+    """A scenario that starts at 7:00: the .sumocfg's begin..end is the episode, warm-up included."""
+    import shutil
+
+    shutil.copy(grid_net, tmp_path / "net.net.xml")
+    (tmp_path / "demand.rou.xml").write_text(
+        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
+        '  <flow id="f" type="car" begin="25200" end="26100" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
+    )
+    (tmp_path / "run.sumocfg").write_text(
+        "<configuration><input>"
+        '<net-file value="net.net.xml"/><route-files value="demand.rou.xml"/>'
+        '</input><time><begin value="7:00:00"/><end value="25800"/></time></configuration>'
+    )
+    proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--warmup-s", "100", "--out", str(tmp_path / "cfg"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "cfg" / "summary.json").read_text())
+    # 600 s from 25200: recorded after the 100 s warm-up, to the configuration's end
+    assert (summary["recorded_from_s"], summary["recorded_to_s"]) == (25305.0, 25800.0)
+    assert summary["arrived"] > 0
+    assert summary["throughput_veh_h"] == pytest.approx(summary["arrived"] / (600 / 3600))
+    proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--seconds", "300", "--warmup-s", "100", "--out", str(tmp_path / "short"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "short" / "summary.json").read_text())["recorded_to_s"] == 25500.0

@@ -120,6 +120,8 @@ class TrafficSignalEnv(ParallelEnv):
         self.warmup_controller = warmup_controller
         self._rng = np.random.default_rng(self.config.seed)
         self._episode_seed: int | None = None
+        self.begin_s = 0.0
+        """Simulation time at which the episode started (the scenario's begin)."""
         self.timers: dict[str, StageTimer] = {}
         self.snapshot: Snapshot | None = None
         self.step_metrics: dict[str, float] = {}
@@ -168,7 +170,13 @@ class TrafficSignalEnv(ParallelEnv):
     # -- episode ----------------------------------------------------------------------------------
     @property
     def time_s(self) -> float:
+        """SUMO's simulation time (absolute: a scenario may begin at 7:00, 25200 s)."""
         return self.snapshot.time_s if self.snapshot is not None else 0.0
+
+    @property
+    def elapsed_s(self) -> float:
+        """Simulated seconds since the episode began; warm-up and episode length count from here."""
+        return self.time_s - self.begin_s
 
     @property
     def episode_seed(self) -> int | None:
@@ -180,6 +188,7 @@ class TrafficSignalEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
         self._episode_seed = int(self._rng.integers(0, 2**31 - 1))
         api = self.sim.start(self.sumo_command_args(self._episode_seed))
+        self.begin_s = float(api.simulation.getTime())
         self.probe.attach(api)
         self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
         for a, s in self.lights.items():
@@ -191,7 +200,7 @@ class TrafficSignalEnv(ParallelEnv):
         self._read()
         if self.warmup_controller is not None:
             self.warmup_controller.reset(self)
-        while self.time_s + 1e-9 < self.config.warmup_s:
+        while self.elapsed_s + 1e-9 < self.config.warmup_s:
             self._advance(self.warmup_controller.act(self))
             self._read()
         obs = {a: self._observe(a) for a in self.agents}
@@ -211,7 +220,7 @@ class TrafficSignalEnv(ParallelEnv):
         infos = {a: self._info(a, rewards[a]) for a in self.agents}
         for a, info in infos.items():
             info["had_choice"] = had_choice[a]
-        done = self.time_s + 1e-9 >= self.config.episode_s
+        done = self.elapsed_s + 1e-9 >= self.config.episode_s
         terminations = {a: False for a in self.agents}
         truncations = {a: done for a in self.agents}
         if done:

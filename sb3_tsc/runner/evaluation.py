@@ -82,12 +82,12 @@ def run_episode(
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=base.config.episode_s, initial=base.time_s, unit="sim s", desc=label, leave=False)
+            bar = tqdm(total=base.config.episode_s, initial=base.elapsed_s, unit="sim s", desc=label, leave=False)
         while base.agents:
             obs, *_rest = env.step(choose(obs))
             recorder.record(base.step_metrics)
             if bar is not None:
-                bar.n = base.time_s
+                bar.n = base.elapsed_s
                 bar.set_postfix(delay=f"{base.step_metrics['avg_delay_s']:.0f}s", queue=int(base.step_metrics["queue_veh"]))
                 bar.refresh()
     finally:
@@ -96,7 +96,7 @@ def run_episode(
         env.close()  # flushes SUMO's tripinfo output
     recorder.write_csv(out / "metrics.csv")
     trips = trip_statistics(base.tripinfo_file, recorder.rows[-1]["dropped"], base.config.max_depart_delay_s)
-    summary = {"controller": label, **recorder.summary(trips)}
+    summary = {"controller": label, **recorder.summary(trips, begin_s=base.begin_s)}
     write_json(out / "summary.json", summary)
     return summary
 

@@ -69,7 +69,7 @@ class EpisodeMonitor(BaseParallelWrapper):
         self.recorder.record(base.step_metrics)
         self.reward_sum += float(sum(rewards.values()))
         if not base.agents:
-            summary = self.recorder.summary()
+            summary = self.recorder.summary(begin_s=base.begin_s)
             summary["episode"] = self.episode
             summary["sumo_seed"] = base.episode_seed
             summary["reward_sum"] = self.reward_sum

@@ -52,12 +52,12 @@ class EpisodeBar:
             )
 
     def update(self, step: Any, exploration_rate: Callable[[], float]) -> None:
-        """Show a step (``time_s``, ``avg_delay_s``); epsilon every 100 simulated s."""
+        """Show a step (``elapsed_s``, ``avg_delay_s``); epsilon every 100 simulated s."""
         bar = self.bar
         if bar is None:
             return
-        bar.n = step.time_s
-        if int(step.time_s) % 100 == 0:
+        bar.n = step.elapsed_s
+        if int(step.elapsed_s) % 100 == 0:
             postfix = {"eps": f"{exploration_rate():.3f}", "delay": f"{step.avg_delay_s:.0f}s"}
             if self.workers > 1:
                 postfix["workers"] = self.workers

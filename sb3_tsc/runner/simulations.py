@@ -36,7 +36,7 @@ class SimStep:
     rewards: dict[str, float]
     terminations: dict[str, bool]
     truncations: dict[str, bool]
-    time_s: float
+    elapsed_s: float
     avg_delay_s: float
     summary: dict[str, Any] | None  # set on the episode's last step
     had_choice: dict[str, bool] | None = None  # the request of this step decided it (an env that says)
@@ -51,7 +51,7 @@ def stack_step(stack: TrainingStack, actions: dict[str, int]) -> SimStep:
     if all("had_choice" in infos.get(a, {}) for a in rewards):
         had_choice = {a: infos[a]["had_choice"] for a in rewards}
         decision = {a: infos[a]["decision"] for a in rewards}
-    return SimStep(obs, rewards, terms, truncs, base.time_s, base.step_metrics["avg_delay_s"], episode_summary(infos), had_choice, decision)
+    return SimStep(obs, rewards, terms, truncs, base.elapsed_s, base.step_metrics["avg_delay_s"], episode_summary(infos), had_choice, decision)
 
 
 def stack_reset(stack: TrainingStack, episode: int) -> dict[str, np.ndarray]:

@@ -8,7 +8,7 @@ from typing import Any
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
-from sb3_tsc.scenario.inputs import FileScenario, GridScenario
+from sb3_tsc.scenario.inputs import FileScenario, GridScenario, sumocfg_times
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,13 @@ class ScenarioConfig:
     @property
     def uses_files(self) -> bool:
         return bool(self.net or self.sumocfg)
+
+    def horizon_s(self) -> float | None:
+        """Simulated seconds from the ``.sumocfg``'s begin to its end (None without both)."""
+        if not self.sumocfg:
+            return None
+        begin, end = sumocfg_times(self.sumocfg)
+        return None if end is None else end - begin
 
     def build(self) -> GridScenario | FileScenario:
         """The scenario object (files are checked here)."""

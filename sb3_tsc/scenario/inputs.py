@@ -133,6 +133,26 @@ class FileScenario:
         }
 
 
+def sumocfg_times(cfg: str | Path) -> tuple[float, float | None]:
+    """``(begin, end)`` of a SUMO configuration in seconds (begin 0 and end None when not set).
+
+    Times may be seconds or ``[d:]h:m:s``, as SUMO reads them.
+    """
+    found: dict[str, float] = {}
+    for elem in ET.parse(cfg).getroot().iter():
+        if elem.tag in ("begin", "end") and elem.get("value"):
+            text = elem.get("value").strip()
+            try:
+                parts = [float(x) for x in text.split(":")]
+            except ValueError:
+                raise ScenarioError(f"configuration '{cfg}': {elem.tag} '{text}' is not a time; give seconds or h:m:s") from None
+            seconds = 0.0
+            for part, unit in zip(reversed(parts), (1.0, 60.0, 3600.0, 86400.0)):
+                seconds += part * unit
+            found[elem.tag] = seconds
+    return found.get("begin", 0.0), found.get("end")
+
+
 def _cfg_value(cfg: Path, key: str) -> Path | None:
     root = ET.parse(cfg).getroot()
     for elem in root.iter(key):
