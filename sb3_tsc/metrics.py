@@ -14,6 +14,7 @@ controller cannot look better by keeping vehicles out of the network.
 
 from __future__ import annotations
 
+import bisect
 import csv
 import gzip
 import json
@@ -134,6 +135,36 @@ def list_tripinfos(stream):
     for _event, elem in ET.iterparse(stream):
         if elem.tag == "tripinfo":
             yield elem
+
+
+def sumo_discarded(summary_file: Path) -> tuple[list[float], list[float]]:
+    """Times and SUMO's cumulative ``discarded`` count (insertions abandoned after
+    ``--max-depart-delay``) from its ``--summary-output``, one entry per simulated second."""
+    times: list[float] = []
+    counts: list[float] = []
+    opener = gzip.open if str(summary_file).endswith(".gz") else open
+    with opener(summary_file, "rb") as stream:
+        for _event, elem in ET.iterparse(stream):
+            if elem.tag == "step":
+                times.append(float(elem.get("time")))
+                counts.append(float(elem.get("discarded", 0)))
+                elem.clear()
+    return times, counts
+
+
+def correct_drops(rows: list[dict[str, float]], summary_file: Path | None) -> None:
+    """Replace every row's live ``dropped`` estimate by SUMO's count at that time (in place).
+
+    After ``simulationStep(t)`` TraCI reports the state SUMO's summary writes for second ``t - 1``.
+    """
+    if summary_file is None or not Path(summary_file).is_file() or not rows:
+        return
+    times, counts = sumo_discarded(summary_file)
+    if not times:
+        return
+    for row in rows:
+        k = bisect.bisect_right(times, row["time_s"] - 1.0 + 1e-9) - 1
+        row["dropped"] = float(counts[k]) if k >= 0 else 0.0
 
 
 def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float | None) -> dict[str, float]:

@@ -42,6 +42,7 @@ class FakeSignalEnv(ParallelEnv):
         self.episode_seed: int | None = None
         self.time_s = 0.0
         self.begin_s = 0.0
+        self.sumo_summary_file = None
         self.step_metrics: dict[str, float] = {}
         self.steps = 0
         self.last_rewards = {a: 0.0 for a in AGENTS}

@@ -174,3 +174,20 @@ def test_time_counts_from_the_scenarios_begin(tmp_path, grid_net):
     proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--seconds", "300", "--warmup-s", "100", "--out", str(tmp_path / "short"), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "short" / "summary.json").read_text())["recorded_to_s"] == 25500.0
+
+
+def test_vehicles_read_ahead_are_not_counted_as_dropped(tmp_path, grid_net):
+    """SUMO reads route files ahead of time (200 s by default); those vehicles are not dropped."""
+    trips = "".join(f'  <trip id="t{k}" type="car" depart="{10 * k}" from="In11_X11" to="X41_Out11"/>\n' for k in range(60))
+    routes = tmp_path / "trips.rou.xml"
+    routes.write_text(f'<routes>\n  <vType id="car" length="5" minGap="2"/>\n{trips}</routes>\n')
+    out = tmp_path / "light"
+    proc = run_cli("evaluate", "--net", str(grid_net), "--routes", str(routes), "--seconds", "400", "--warmup-s", "100", "--out", str(out), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    with (out / "metrics.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    # one vehicle every 10 s on an empty network: nobody waits 120 s to enter
+    assert {float(r["dropped"]) for r in rows} == {0.0}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["dropped"] == 0 and summary["trips_dropped"] == 0
+    assert summary["loaded"] > summary["departed"] + summary["backlog_end"]  # read ahead of their departure

@@ -105,6 +105,8 @@ class TrafficSignalEnv(ParallelEnv):
         self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
         self.sim = Simulation("traci" if gui else self.config.backend, gui=gui)
         self.tripinfo_file = self.work_dir / "tripinfo.xml.gz" if tripinfo else None  # SUMO compresses .gz itself
+        # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
+        self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
@@ -256,6 +258,7 @@ class TrafficSignalEnv(ParallelEnv):
                 "--tripinfo-output", str(self.tripinfo_file),
                 "--tripinfo-output.write-unfinished", "true",
                 "--tripinfo-output.write-undeparted", "true",
+                "--summary-output", str(self.sumo_summary_file),
             ]
         if c.max_depart_delay_s is not None:
             args += ["--max-depart-delay", str(c.max_depart_delay_s)]
@@ -314,6 +317,8 @@ class TrafficSignalEnv(ParallelEnv):
         acc = snap.accumulated_wait_s
         n_net = len(acc)
         arrived = snap.inserted - snap.running
+        # live estimate, exact for flows; vehicles SUMO read ahead of their departure would count
+        # too, so evaluations replace it with SUMO's own count (metrics.sumo_discarded)
         dropped = snap.loaded - snap.inserted - snap.waiting_to_enter
         network = {
             "time_s": snap.time_s,

@@ -14,7 +14,7 @@ from typing import Any, Callable
 from sb3_tsc import __version__
 from sb3_tsc.controllers import FixedTime, LaneMaxPressure, MaxPressure, RandomStage
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.metrics import EpisodeRecorder, trip_statistics, write_json
+from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
 from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.scenario import ScenarioConfig
@@ -93,7 +93,8 @@ def run_episode(
     finally:
         if bar is not None:
             bar.close()
-        env.close()  # flushes SUMO's tripinfo output
+        env.close()  # flushes SUMO's tripinfo and summary outputs
+    correct_drops(recorder.rows, base.sumo_summary_file)
     recorder.write_csv(out / "metrics.csv")
     trips = trip_statistics(base.tripinfo_file, recorder.rows[-1]["dropped"], base.config.max_depart_delay_s)
     summary = {"controller": label, **recorder.summary(trips, begin_s=base.begin_s)}
