@@ -8,7 +8,7 @@
     python experiments/run.py compare --controllers max-pressure fixed-time
 
 The script parses arguments, builds one configuration and calls the runner; no algorithm lives
-here. Bad input prints one line naming the problem and exits with code 2. (About 340 lines: the
+here. Bad input prints one line naming the problem and exits with code 2. (About 390 lines: the
 whole command line, five commands and their options, reads best in one file.)
 """
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -124,21 +125,24 @@ def _env_changes(args: argparse.Namespace) -> dict[str, Any]:
     return changes
 
 
+def _scenario_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The scenario options given on the command line."""
+    return _given(
+        rows=args.rows,
+        cols=args.cols,
+        demand=args.demand,
+        probabilities=args.probabilities,
+        reading=args.reading,
+        demand_scale=args.demand_scale,
+        net=args.net,
+        routes=args.routes,
+        sumocfg=args.sumocfg,
+    )
+
+
 def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
     """The evaluation the options describe (a rule-based controller on a scenario)."""
-    scenario = ScenarioConfig(
-        **_given(
-            rows=args.rows,
-            cols=args.cols,
-            demand=args.demand,
-            probabilities=args.probabilities,
-            reading=args.reading,
-            demand_scale=args.demand_scale,
-            net=args.net,
-            routes=args.routes,
-            sumocfg=args.sumocfg,
-        )
-    )
+    scenario = ScenarioConfig(**_scenario_options(args))
     horizon = scenario.horizon_s() if args.seconds is None else None
     if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
         defaults = {**defaults, "episode_s": horizon}
@@ -158,8 +162,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from sb3_tsc.runner import checkpoint_config, evaluate
 
     if args.checkpoint:
+        stray = [f"--{k.replace('_', '-')}" for k, v in vars(args).items() if k in ("controller", "cycle_s", "rows", "cols", "probabilities") and v is not None]
+        if stray:
+            raise ConfigError(f"{', '.join(stray)} do not apply to --checkpoint (the learners fix the grid and act themselves); drop them")
         env = {**_env_changes(args), **_given(seed=args.seed)}
-        config = checkpoint_config(args.checkpoint, demand=args.demand, env=env)
+        options = _scenario_options(args)
+        scenario = ScenarioConfig(**options) if options.keys() & {"net", "sumocfg"} else None
+        config = checkpoint_config(args.checkpoint, demand=args.demand, scenario=scenario, env=env)
+        if scenario is None and options.keys() & {"reading", "demand_scale"}:
+            config = replace(config, scenario=replace(config.scenario, **_given(reading=args.reading, demand_scale=args.demand_scale)))
         out = Path(args.out) if args.out else _default_out("evaluate-checkpoint")
     else:
         config = _eval_config(args)
@@ -182,7 +193,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def _train_config(args: argparse.Namespace) -> TrainConfig:
     from sb3_tsc.runner.config import load_config
 
+    options = {k: v for k, v in _scenario_options(args).items() if k not in ("rows", "cols", "demand")}
+    scenario = ScenarioConfig(**options) if options else None
+    env = _env_changes(args)
+    horizon = scenario.horizon_s() if scenario is not None and args.seconds is None else None
+    if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
+        env["episode_s"] = horizon
     return load_config(args.config).with_overrides(
+        scenario=scenario,
+        rows=args.rows,
+        cols=args.cols,
         scheme=args.scheme,
         self_weight=args.self_weight,
         learners=args.learners,
@@ -193,7 +213,7 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
         save_replay_buffers=True if args.save_replay_buffers else None,
         sim_workers=args.sim_workers,
         validation_every=args.validation_every,
-        env=_env_changes(args) or None,
+        env=env or None,
     )
 
 
@@ -204,6 +224,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         out = Path(args.resume)
         if args.out and Path(args.out) != out:
             raise ConfigError("--resume continues the run in its own folder; drop --out")
+        stray = sorted({**_scenario_options(args), **_env_changes(args)})
+        if stray:
+            raise ConfigError(f"--resume continues the run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in stray)}")
         summaries = train(None, out, resume=True, progress=not args.no_progress, episodes=args.episodes)
     else:
         config = _train_config(args)
@@ -309,6 +332,7 @@ def make_parser() -> argparse.ArgumentParser:
     )
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
     _add_episode_args(tr, default_seconds="from the config")
+    _add_scenario_args(tr)
     tr.set_defaults(func=cmd_train)
 
     ev = sub.add_parser("evaluate", help="one recorded episode of a controller or of trained learners")

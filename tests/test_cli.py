@@ -191,3 +191,36 @@ def test_vehicles_read_ahead_are_not_counted_as_dropped(tmp_path, grid_net):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["dropped"] == 0 and summary["trips_dropped"] == 0
     assert summary["loaded"] > summary["departed"] + summary["backlog_end"]  # read ahead of their departure
+
+
+def test_train_and_evaluate_on_a_sumocfg(tmp_path, grid_net):
+    """Learners trained on a user's .sumocfg are evaluated on it by default; a network whose
+    lights differ is refused in one line, and options that do not apply are errors."""
+    import shutil
+
+    from sb3_tsc.scenario import GridSpec, build_grid
+
+    shutil.copy(grid_net, tmp_path / "net.net.xml")
+    (tmp_path / "demand.rou.xml").write_text(
+        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
+        '  <flow id="f" type="car" begin="0" end="2000" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
+    )
+    cfg = tmp_path / "run.sumocfg"
+    cfg.write_text('<configuration><input><net-file value="net.net.xml"/><route-files value="demand.rou.xml"/></input></configuration>')
+    run = tmp_path / "train"
+    proc = run_cli("train", "--scheme", "idql", "--episodes", "1", "--sumocfg", str(cfg), "--seconds", "400", "--warmup-s", "100", "--out", str(run), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    saved = json.loads((run / "config.json").read_text())["train"]
+    assert saved["scenario"]["sumocfg"] == str(cfg) and saved["env"]["warmup_s"] == 100.0
+    proc = run_cli("evaluate", "--checkpoint", str(run), "--seconds", "400", "--out", str(tmp_path / "eval"), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    evaluated = json.loads((tmp_path / "eval" / "config.json").read_text())
+    assert evaluated["eval"]["scenario"]["sumocfg"] == str(cfg)
+    assert json.loads((tmp_path / "eval" / "summary.json").read_text())["arrived"] > 0
+    small = build_grid(GridSpec(rows=2, cols=2), tmp_path / "small")
+    proc = run_cli("evaluate", "--checkpoint", str(run), "--net", str(small), "--seconds", "400", "--out", str(tmp_path / "other"))
+    assert proc.returncode == 2 and "other traffic lights" in proc.stderr and "Traceback" not in proc.stderr
+    proc = run_cli("evaluate", "--checkpoint", str(run), "--controller", "fixed-time", "--out", str(tmp_path / "x"))
+    assert proc.returncode == 2 and "--controller" in proc.stderr and not (tmp_path / "x").exists()
+    proc = run_cli("train", "--resume", str(run), "--warmup-s", "50")
+    assert proc.returncode == 2 and "--warmup-s" in proc.stderr

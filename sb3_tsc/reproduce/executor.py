@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import time
 import traceback
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -66,9 +67,10 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
     """The typed configuration of a run of the plan (the runs' own ``params`` stay as declared)."""
     p = run.params
     if run.kind == "train":
-        return load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
+        config = load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
             scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
         ).with_overrides(**p.get("overrides", {}))
+        return replace(config, scenario=run_scenario(p, config.train_demand, config.rows, config.cols))
     env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
     if "max_green_s" in p:
         env["timing"] = {"max_green_s": p["max_green_s"]}
@@ -94,11 +96,13 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     out = Path(root) / run.key
     if run.kind == "train" and latest_checkpoint(out) is not None:
         config = TrainConfig.from_dict(load_runner_state(latest_checkpoint(out))["config"])
-        train(None, out, resume=True, progress=False, echo=False, scenario=run_scenario(run.params, config.train_demand, config.rows, config.cols))
+        # runs checkpointed before trainings saved their scenario get it from the plan
+        scenario = None if config.scenario is not None else run_scenario(run.params, config.train_demand, config.rows, config.cols)
+        train(None, out, resume=True, progress=False, echo=False, scenario=scenario)
     else:
         config = run_config(run, Path(root), Path(configs_dir))
         if isinstance(config, TrainConfig):
-            train(config, out, progress=False, echo=False, scenario=run_scenario(run.params, config.train_demand, config.rows, config.cols))
+            train(config, out, progress=False, echo=False)
         else:
             evaluate(config, out, progress=False, overwrite=True)
     wall = time.perf_counter() - started

@@ -18,6 +18,7 @@ The protocol (``[search]`` of ``experiments/configs/reproduce.toml``):
 
 The test demand is never run. Everything lands under ``search/``: one folder per trial
 (``trial.json`` with settings and scores), ``trials.csv``, ``chosen.json`` and ``summary.md``.
+(About 300 lines: the protocol, its plan and its report read best together.)
 """
 
 from __future__ import annotations

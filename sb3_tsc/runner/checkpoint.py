@@ -105,7 +105,10 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
         path = Path(checkpoint) / "learners" / f"{name}.zip"
         if not path.is_file():
             raise ConfigError(f"checkpoint '{checkpoint}' has no learner '{name}'; it belongs to another scenario or mode")
-        model = PrioritizedDQN.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
+        try:
+            model = PrioritizedDQN.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
+        except ValueError as exc:  # SB3 refuses spaces that differ from the saved ones
+            raise ConfigError(f"learner '{name}' of checkpoint '{checkpoint}' does not fit this scenario ({exc}); use the scenario it was trained on") from None
         model.set_logger(Logger(folder=None, output_formats=[]))
         buffer = Path(checkpoint) / "buffers" / f"{name}.pkl"
         if load_buffers and buffer.is_file():

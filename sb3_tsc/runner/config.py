@@ -5,6 +5,7 @@
   a :class:`~sb3_tsc.scenario.ScenarioConfig` (the built-in grid or your own files).
 
 The command line takes its defaults from these classes, and ``reproduce`` builds the same objects.
+(About 310 lines: the two run configurations and the helpers they share.)
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.learners.config import LearnerConfig
-from sb3_tsc.scenario import GridScenario, GridSpec, ScenarioConfig, schedule_by_name
+from sb3_tsc.scenario import ScenarioConfig
 from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
 
 SHARED = "shared"
@@ -68,6 +69,10 @@ class TrainConfig:
         queue and throughput go to ``episodes.csv`` (``val_*``) and TensorBoard (``validation/*``),
         and the learners of the lowest validation trip delay are kept in ``checkpoints/best/``.
         0 (default) never validates.
+    scenario:
+        What to train on when it is not the built-in grid with ``train_demand``: your own SUMO
+        files (``net``/``routes``/``sumocfg``), or the grid read another way (``reading``,
+        ``demand_scale``, ``probabilities``). Saved with the run, so resuming and evaluating use it.
     env, learner:
         Environment and learner settings.
     """
@@ -87,10 +92,13 @@ class TrainConfig:
     reward_scale: float = 1.0
     sim_workers: int = 1
     validation_every: int = 0
+    scenario: ScenarioConfig | None = None
     env: EnvConfig = field(default_factory=EnvConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
     def __post_init__(self) -> None:
+        if isinstance(self.scenario, dict):
+            object.__setattr__(self, "scenario", ScenarioConfig.from_dict(self.scenario))
         if self.scheme not in SCHEMES:
             raise ConfigError(f"unknown scheme '{self.scheme}'; choose one of {', '.join(SCHEMES)}")
         if self.learners not in LEARNER_MODES:
@@ -132,7 +140,25 @@ class TrainConfig:
         return int(np.random.SeedSequence([int(self.seed), 7919, index]).generate_state(1)[0] % (2**31 - 1))
 
     def to_dict(self) -> dict[str, Any]:
-        return nested_to_dict(self, ("env", "learner"))
+        d = nested_to_dict(self, ("env", "learner"))
+        d["scenario"] = self.scenario.to_dict() if self.scenario is not None else None
+        return d
+
+    def training_scenario(self) -> ScenarioConfig:
+        """What the run trains on: its own scenario, or the built-in grid with the train demand."""
+        if self.scenario is None:
+            return ScenarioConfig(rows=self.rows, cols=self.cols, demand=self.train_demand)
+        if self.scenario.uses_files or self.scenario.probabilities:
+            return self.scenario
+        return replace(self.scenario, rows=self.rows, cols=self.cols, demand=self.train_demand)
+
+    def evaluation_scenario(self, demand: str | None = None) -> ScenarioConfig:
+        """Where its learners are evaluated by default: the same files, or the same grid (read the
+        same way) with ``demand`` (default ``eval_demand``)."""
+        base = self.training_scenario()
+        if base.uses_files:
+            return base
+        return replace(base, probabilities=None, demand=demand or self.eval_demand)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "TrainConfig":
@@ -153,9 +179,6 @@ class TrainConfig:
             cfg = replace(cfg, learner=LearnerConfig.from_dict(merged(cfg.learner.to_dict(), learner_changes)))
         return cfg
 
-    def grid_scenario(self, demand: str) -> GridScenario:
-        """The built-in grid of this run with the built-in schedule ``demand``."""
-        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=schedule_by_name(demand))
 
 
 def nested_to_dict(config: Any, parts: tuple[str, ...]) -> dict[str, Any]:
@@ -267,14 +290,15 @@ class EvalConfig:
         demand:
             Built-in schedule on the training grid (default: the run's ``eval_demand``, the test demand).
         scenario:
-            Another scenario instead of the training grid (``demand`` is then ignored).
+            Another scenario instead of the training one (``demand`` is then ignored); its agents
+            and spaces must match the learners'.
         env:
             Changes to the training environment (e.g. ``{"episode_s": 4000, "seed": 11}``); the
             seed defaults to the training run's.
         label:
             Default: the scheme.
         """
-        scenario = scenario or ScenarioConfig(rows=train.rows, cols=train.cols, demand=demand or train.eval_demand)
+        scenario = scenario or train.evaluation_scenario(demand)
         env_config = EnvConfig.from_dict(merged({**train.env.to_dict(), "seed": train.seed}, env or {}))
         return cls(env=env_config, scenario=scenario, checkpoint=str(checkpoint), label=label or train.scheme, record_activations=record_activations)
 

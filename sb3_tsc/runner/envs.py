@@ -114,7 +114,7 @@ class EnvFactory:
 
     def training(self, config: TrainConfig, work_dir: str | Path, scenario: Any = None, first_episode: int = 0) -> TrainingStack:
         """The training stack in ``work_dir/sumo``; the scenario defaults to the run's grid and train demand."""
-        scenario = scenario if scenario is not None else config.grid_scenario(config.train_demand)
+        scenario = scenario if scenario is not None else config.training_scenario()
         base = self.env(scenario, config.env, Path(work_dir) / "sumo", tripinfo=False)
         scheme = apply_scheme(base, config.scheme, config.self_weight)
         monitor = EpisodeMonitor(scheme, config.seed, first_episode)

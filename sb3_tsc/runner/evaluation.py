@@ -188,6 +188,14 @@ def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, 
     out = prepare_out_dir(out_dir, overwrite)
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
     agents = list(env.unwrapped.possible_agents)
+    saved = sorted(p.stem for p in (ckpt / "learners").glob("*.zip"))
+    if train_cfg.learners != SHARED and saved != sorted(agents):
+        env.close()
+        extra, missing = sorted(set(saved) - set(agents)), sorted(set(agents) - set(saved))
+        raise ConfigError(
+            f"checkpoint '{ckpt}' has learners for other traffic lights than this scenario (only in the checkpoint: {extra[:5]}, "
+            f"only in the scenario: {missing[:5]}); evaluate it on the scenario it was trained on"
+        )
     if train_cfg.learners == SHARED:
         model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
         nets = {a: model for a in agents}

@@ -10,6 +10,7 @@ and ``sumo/``; a killed run resumes from its last complete episode.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.lockstep import LearnerFactory, train_lockstep
 from sb3_tsc.runner.shared import train_shared
+from sb3_tsc.scenario import ScenarioConfig
 
 
 def prepare_run(run_dir: Path, config: TrainConfig | None, resume: bool, episodes: int | None = None) -> tuple[TrainConfig, dict[str, Any] | None, Path | None]:
@@ -71,9 +73,9 @@ def train(
     echo:
         Print one line per finished episode.
     scenario:
-        Train on this scenario (a ``ScenarioConfig``, or a ``FileScenario`` of your own network)
-        instead of the built-in grid with ``config.train_demand``. It is not stored in the
-        checkpoint: pass it again when resuming.
+        Train on this scenario instead of ``config``'s own: a ``ScenarioConfig`` becomes the run's
+        ``scenario`` (saved, so resuming and evaluating use it); a scenario object (e.g. a
+        ``FileScenario``) is not saved and must be passed again when resuming.
     episodes:
         When resuming: train up to this many episodes in all (default: the run's own number).
     factory:
@@ -82,6 +84,8 @@ def train(
         Builds each independent learner (default :func:`~sb3_tsc.learners.make_learner`).
     """
     run_dir = Path(run_dir)
+    if isinstance(scenario, ScenarioConfig) and config is not None:
+        config, scenario = replace(config, scenario=scenario), None
     config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
     th.set_num_threads(config.torch_threads)
     write_json(run_dir / "config.json", {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps})

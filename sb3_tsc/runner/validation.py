@@ -60,7 +60,7 @@ class Validator:
     def run(self, learners: dict[str, Any], episodes_done: int) -> dict[str, float]:
         """One greedy validation episode of ``learners`` (agent -> learner, or ``{"shared": learner}``)."""
         config = self.config
-        scenario = self.scenario if self.scenario is not None else config.grid_scenario(config.train_demand)
+        scenario = self.scenario if self.scenario is not None else config.training_scenario()
         # libsumo allows one simulation per process: beside a live one, validate through TraCI
         backend = "traci" if libsumo_running() else config.env.backend
         env_config = replace(config.env, seed=config.validation_seed, backend=backend)
