@@ -339,7 +339,8 @@ def make_parser() -> argparse.ArgumentParser:
     ev.add_argument(
         "--controller",
         help=f"max-pressure (thesis equations 5.1-5.3, on edges), max-pressure-lane (on lanes; the stronger benchmark with turn lanes), "
-        f"fixed-time or random (default {EVAL.controller})",
+        "fixed-time, random, or the network's own programs run by SUMO: sumo-static, sumo-actuated "
+        f"(default {EVAL.controller})",
     )
     ev.add_argument("--checkpoint", metavar="DIR", help="evaluate the trained learners of a training run (greedy)")
     ev.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")

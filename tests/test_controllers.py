@@ -230,3 +230,31 @@ def test_lane_max_pressure_reads_every_link_of_the_grid(lights):
             assert mp.stage_pressures(env, agent) == pytest.approx(by_hand)
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("kind", ["static", "actuated"])
+def test_sumo_runs_the_networks_own_program(kind, grid_net, empty_routes):
+    """After the controller's reset SUMO runs the lights: their states are the program's phases,
+    yellow included, whatever the agents request."""
+    from sb3_tsc.controllers import SumoProgram
+    from sb3_tsc.scenario import FileScenario
+
+    env = make_env(FileScenario(net_file=grid_net, route_files=[empty_routes]), EnvConfig(episode_s=400.0, warmup_s=0.0, seed=1))
+    try:
+        env.reset()
+        api = env.sim.api
+        program_states = {a: {p.state for p in api.trafficlight.getAllProgramLogics(a)[0].phases} for a in env.lights}
+        controller = SumoProgram(kind)
+        controller.reset(env)
+        seen: dict[str, set[str]] = {a: set() for a in env.lights}
+        while env.agents:
+            env.step({a: 1 for a in env.agents})  # ignored: SUMO runs the program
+            for a in env.lights:
+                seen[a].add(api.trafficlight.getRedYellowGreenState(a))
+        for a in env.lights:
+            assert seen[a] <= program_states[a] and any("y" in s for s in seen[a]), a
+            assert api.trafficlight.getProgram(a) == ("0" if kind == "static" else "sb3-actuated")
+    finally:
+        env.close()
+    with pytest.raises(ConfigError, match="program kind"):
+        SumoProgram("delay_based")

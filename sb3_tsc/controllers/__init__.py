@@ -9,9 +9,17 @@ from sb3_tsc.controllers.base import Controller
 from sb3_tsc.controllers.fixed_time import FixedTime
 from sb3_tsc.controllers.max_pressure import LaneMaxPressure, MaxPressure
 from sb3_tsc.controllers.random_stage import RandomStage
+from sb3_tsc.controllers.sumo_program import SumoProgram
 from sb3_tsc.errors import ConfigError
 
-CONTROLLERS = {"max-pressure": MaxPressure, "max-pressure-lane": LaneMaxPressure, "fixed-time": FixedTime, "random": RandomStage}
+CONTROLLERS = {
+    "max-pressure": MaxPressure,
+    "max-pressure-lane": LaneMaxPressure,
+    "fixed-time": FixedTime,
+    "random": RandomStage,
+    "sumo-static": lambda: SumoProgram("static"),
+    "sumo-actuated": lambda: SumoProgram("actuated"),
+}
 
 
 def make_controller(name: str, **kwargs) -> Controller:
@@ -23,4 +31,4 @@ def make_controller(name: str, **kwargs) -> Controller:
     return cls(**kwargs)
 
 
-__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "FixedTime", "RandomStage", "CONTROLLERS", "make_controller"]
+__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "FixedTime", "RandomStage", "SumoProgram", "CONTROLLERS", "make_controller"]

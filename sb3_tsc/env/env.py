@@ -129,6 +129,7 @@ class TrafficSignalEnv(ParallelEnv):
         self.step_metrics: dict[str, float] = {}
         self.edge_queues: dict[str, float] = {}
         self._finished = False
+        self._released = False
 
     def _index_sensors(self) -> None:
         """The probe over every lane entering or leaving a light, and index arrays into its readings."""
@@ -198,6 +199,7 @@ class TrafficSignalEnv(ParallelEnv):
         self.turns.reset()
         self.zones.reset()
         self._finished = False
+        self._released = False
         self.agents = list(self.possible_agents)
         self._read()
         if self.warmup_controller is not None:
@@ -266,6 +268,11 @@ class TrafficSignalEnv(ParallelEnv):
             args += ["--start", "true", "--quit-on-end", "true"]
         return args + list(c.sumo_args)
 
+    def release_signals(self) -> None:
+        """Let SUMO run the lights' programs for the rest of the episode: from now on the env
+        only measures (stage requests are ignored); the next ``reset`` takes the lights back."""
+        self._released = True
+
     def _check_actions(self, actions: dict[str, Any]) -> dict[str, int]:
         requests: dict[str, int] = {}
         for agent, action in actions.items():
@@ -287,6 +294,9 @@ class TrafficSignalEnv(ParallelEnv):
         api = self.sim.api
         timing = self.config.timing
         t0 = api.simulation.getTime()
+        if self._released:
+            api.simulationStep(t0 + timing.control_step_s)
+            return
         switches: list[tuple[str, str, str, str]] = []
         for agent, timer in self.timers.items():
             target = timer.decide(requests.get(agent, timer.stage))

@@ -219,7 +219,7 @@ def load_config(path: str | Path) -> TrainConfig:
     return TrainConfig.from_dict(data)
 
 
-CONTROLLER_NAMES = ("max-pressure", "max-pressure-lane", "fixed-time", "random")
+CONTROLLER_NAMES = ("max-pressure", "max-pressure-lane", "fixed-time", "random", "sumo-static", "sumo-actuated")
 DEFAULT_COMPARE_SECONDS = 4000.0
 """Episode length of a comparison of controllers unless another is given."""
 
@@ -236,7 +236,8 @@ class EvalConfig:
         What is simulated.
     controller:
         ``max-pressure`` (thesis equations 5.1-5.3 on edges), ``max-pressure-lane`` (on lanes: the
-        stronger benchmark where approaches have turn lanes), ``fixed-time`` or ``random``;
+        stronger benchmark where approaches have turn lanes), ``fixed-time``, ``random``, or the
+        network's own programs run by SUMO: ``sumo-static`` (as written) or ``sumo-actuated``;
         ignored when ``checkpoint`` is set.
     cycle_s:
         Fixed-time cycle length.

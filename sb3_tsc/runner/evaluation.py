@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from sb3_tsc import __version__
-from sb3_tsc.controllers import FixedTime, LaneMaxPressure, MaxPressure, RandomStage
+from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage
+from sb3_tsc.controllers import make_controller as controller_by_name
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
 from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
@@ -112,9 +113,9 @@ def make_controller(config: EvalConfig) -> Any:
         return FixedTime(cycle_s=config.cycle_s)
     if config.controller == "random":
         return RandomStage(seed=config.env.seed)
-    if config.controller == "max-pressure-lane":
-        return LaneMaxPressure()
-    return MaxPressure()
+    if config.controller == "max-pressure":
+        return MaxPressure()
+    return controller_by_name(config.controller)
 
 
 def checkpoint_config(
