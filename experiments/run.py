@@ -349,7 +349,7 @@ def make_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=cmd_evaluate)
 
     rp = sub.add_parser("reproduce", help="the experiments of thesis section 5.6 (skips runs already finished)")
-    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "all", "search", "fullscale"])
+    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "networks", "all", "search", "fullscale"])
     rp.add_argument("--scale", default="reduced", help="quick, reduced (default) or paper")
     rp.add_argument("--out", default="results", help="results root (default results/)")
     rp.add_argument("--workers", type=_positive(int), help="parallel runs (default: one per core, or the Ray cluster's CPUs)")

@@ -170,3 +170,30 @@ def test_calibration_runs_and_the_rule_of_choice_by_hand(tmp_path, plan):
     assert float(rows["per_origin"]["distance"]) == pytest.approx(0.0593, abs=1e-4)
     assert float(rows["per_origin"]["dropped_share"]) == pytest.approx(0.2)
     assert "**per_origin x2**" in (tmp_path / "calibration" / "summary.md").read_text()
+
+
+def test_networks_made_with_sumo_tools_end_to_end(tmp_path, plan):
+    """reproduce networks: inputs made with netgenerate and randomTrips.py, every controller on
+    them, the table; inputs that are gone are made again without rerunning the controllers."""
+    import json
+    import shutil
+
+    text = PLAN.read_text().split("[networks]")[0] + (
+        '[networks]\nseconds = 600.0\nseeds = "all"\ncontrollers = ["max-pressure-lane", "fixed-time", "sumo-static"]\n'
+        '[networks.nets.tiny]\nnetgenerate = ["--grid", "--grid.number", "3", "--grid.length", "150", "--default.lanenumber", "2", '
+        '"--turn-lanes", "1", "--turn-lanes.length", "40", "--tls.guess", "true"]\ntrip_period_s = 3.0\n'
+    )
+    (tmp_path / "plan.toml").write_text(text)
+    out = tmp_path / "results"
+    cmd = [sys.executable, str(ROOT / "experiments" / "run.py"), "reproduce", "networks", "--scale", "quick", "--out", str(out), "--plan", str(tmp_path / "plan.toml")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    table = (out / "networks" / "summary.md").read_text()
+    assert "| tiny | max-pressure-lane | 1 |" in table and "| tiny | sumo-static | 1 |" in table and "tiny: max-pressure-lane" in table
+    summary = json.loads((out / "networks" / "tiny" / "fixed-time" / "seed0" / "summary.json").read_text())
+    assert summary["arrived"] > 0
+    shutil.rmtree(out / "networks" / "tiny" / "inputs" / "seed0" / "sumo", ignore_errors=True)
+    (out / "networks" / "tiny" / "inputs" / "seed0" / "net.net.xml").unlink()
+    again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert again.returncode == 0 and "3 run(s) already finished, 1 to go" in again.stdout
+    assert (out / "networks" / "tiny" / "inputs" / "seed0" / "net.net.xml").is_file()

@@ -20,9 +20,10 @@ from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
-from sb3_tsc.reproduce.runsets import RunSpec
+from sb3_tsc.reproduce.runsets import NETWORK_FILES, RunSpec
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, load_config, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
+from sb3_tsc.scenario.generated import generate_network, random_trips
 
 FINISHED = "finished"
 
@@ -39,6 +40,8 @@ def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str
     data = json.loads(marker.read_text())
     if data.get("params") != _jsonable(run.params):
         raise ConfigError(f"'{marker.parent}' holds a run with other settings; choose another --out or remove it")
+    if run.kind == "network" and not all((marker.parent / f).is_file() for f in NETWORK_FILES):
+        return None  # generated inputs are not kept in the repository: made again (deterministic)
     if data.get("status") == FINISHED and run.kind == "train" and configs_dir is not None:
         saved = json.loads((marker.parent / "config.json").read_text())["train"]
         expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
@@ -74,7 +77,10 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
     env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
     if "max_green_s" in p:
         env["timing"] = {"max_green_s": p["max_green_s"]}
-    scenario = run_scenario(p, p.get("demand", "test"))
+    if "net" in p:  # a network of the run set's own (kind "network")
+        scenario = ScenarioConfig(net=str(root / p["net"]), routes=(str(root / p["routes"]),))
+    else:
+        scenario = run_scenario(p, p.get("demand", "test"))
     if run.kind == "evaluate":
         return checkpoint_config(root / p["checkpoint"], scenario=scenario, env=env, record_activations=p.get("record_activations", False))
     if run.kind == "controller":
@@ -94,7 +100,11 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     torch.set_num_threads(1)
     started = time.perf_counter()
     out = Path(root) / run.key
-    if run.kind == "train" and latest_checkpoint(out) is not None:
+    if run.kind == "network":
+        p = run.params
+        net = generate_network(out / NETWORK_FILES[0], p["netgenerate"])
+        random_trips(net, out / NETWORK_FILES[1], p["seconds"], p["trip_period_s"], p["seed"])
+    elif run.kind == "train" and latest_checkpoint(out) is not None:
         config = TrainConfig.from_dict(load_runner_state(latest_checkpoint(out))["config"])
         # runs checkpointed before trainings saved their scenario get it from the plan
         scenario = None if config.scenario is not None else run_scenario(run.params, config.train_demand, config.rows, config.cols)
@@ -179,7 +189,9 @@ class Schedule:
         self.running: dict[Any, RunSpec] = {}
         for run in runs:
             # a run whose inputs run again runs again too (needs come before the runs needing them)
-            if run_status(root, run, configs_dir) == FINISHED and not any(k in self.pending for k in run.needs):
+            # (generated networks are made again identically, so what uses them stays finished)
+            rerun_needs = [k for k in run.needs if k in self.pending and self.pending[k].kind != "network"]
+            if run_status(root, run, configs_dir) == FINISHED and not rerun_needs:
                 self.status[run.key] = "skipped (finished)"
             else:
                 self.pending[run.key] = run

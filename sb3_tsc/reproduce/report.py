@@ -17,6 +17,7 @@ import numpy as np
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.calibration import report_calibration
 from sb3_tsc.reproduce.headline import report_headline
+from sb3_tsc.reproduce.networks import report_networks
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.tables import (
     METRICS,
@@ -413,6 +414,7 @@ REPORTS = {
     "weights": report_weights,
     "sensitivity": report_sensitivity,
     "tsne": report_tsne,
+    "networks": report_networks,
 }
 
 

@@ -16,8 +16,8 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.scenario import TEST_SCHEDULE
 
-EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale")
-KINDS = ("train", "evaluate", "controller")
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks")
+KINDS = ("train", "evaluate", "controller", "network")
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,9 @@ class RunSpec:
     """One run of an experiment.
 
     ``key`` is its folder relative to the results root; ``kind`` is ``train`` (a training run),
-    ``evaluate`` (greedy evaluation of the training run ``params['checkpoint']``) or ``controller``
-    (a rule-based controller); ``needs`` lists the keys that must finish first.
+    ``evaluate`` (greedy evaluation of the training run ``params['checkpoint']``), ``controller``
+    (a rule-based controller) or ``network`` (a network and its random trips made with SUMO's
+    tools); ``needs`` lists the keys that must finish first.
     """
 
     key: str
@@ -134,6 +135,24 @@ def calibration_runs(scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
     return runs
 
 
+NETWORK_FILES = ("net.net.xml", "trips.rou.xml")
+
+
+def network_runs(scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
+    """For every network of ``plan['networks']`` and seed: its inputs, then every controller on them."""
+    sec = plan.get("networks", {})
+    seconds = float(sec.get("seconds", 3600.0))
+    runs = []
+    for name, net in sec.get("nets", {}).items():
+        for seed in _seeds(sec, scale):
+            inputs = f"networks/{name}/inputs/seed{seed}"
+            runs.append(RunSpec(inputs, "network", {"netgenerate": list(net["netgenerate"]), "trip_period_s": float(net["trip_period_s"]), "seconds": seconds, "seed": seed}))
+            files = {"net": f"{inputs}/{NETWORK_FILES[0]}", "routes": f"{inputs}/{NETWORK_FILES[1]}"}
+            for controller in sec.get("controllers", []):
+                runs.append(RunSpec(f"networks/{name}/{controller}/seed{seed}", "controller", {"controller": controller, "seconds": seconds, "seed": seed, **files}, (inputs,)))
+    return runs
+
+
 def training_key(config: str, scheme: str, seed: int) -> str:
     return f"training/{config}/{scheme}/seed{seed}"
 
@@ -148,6 +167,8 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
     demand = demand_reading(plan)
     if name == "calibration":
         runs += calibration_runs(scale, plan)
+    elif name == "networks":
+        runs += network_runs(scale, plan)
     elif name == "weights":
         for config in sec["configs"]:
             for seed in seeds:
@@ -193,7 +214,7 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
 
 
 # "all" runs the scheme comparison first, so that an interrupted sweep has its main results
-ALL_ORDER = ("calibration", "testing", "training", "sensitivity", "tsne", "weights")
+ALL_ORDER = ("calibration", "testing", "training", "sensitivity", "tsne", "weights", "networks")
 
 
 def plan_runs(names: list[str], scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
@@ -209,4 +230,5 @@ def plan_runs(names: list[str], scale: Scale, plan: dict[str, Any]) -> list[RunS
         for run in experiment_runs(name, scale, plan):
             seen.setdefault(run.key, run)
     runs = list(seen.values())
-    return [r for r in runs if r.kind == "controller"] + [r for r in runs if r.kind != "controller"]
+    order = {"network": 0, "controller": 1}  # inputs, then the cheap rule-based runs, then the rest
+    return sorted(runs, key=lambda r: order.get(r.kind, 2))

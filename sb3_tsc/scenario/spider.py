@@ -8,13 +8,10 @@ signal stages, unlike the grid, so it exercises the code paths a user's own netw
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from sb3_tsc.errors import ConfigError
-from sb3_tsc.sumo_tools import run_tool, sumo_home
+from sb3_tsc.scenario.generated import generate_network, random_trips
 
 
 @dataclass(frozen=True)
@@ -52,40 +49,19 @@ def build_spider(folder: str | Path, spec: SpiderSpec = SpiderSpec(), end_s: flo
     """Write ``spider.net.xml`` and ``trips.rou.xml`` (trips until ``end_s``) into ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    net = folder / "spider.net.xml"
-    run_tool(
-        "netgenerate",
+    net = generate_network(
+        folder / "spider.net.xml",
         [
             "--spider",
-            "--spider.arm-number", str(spec.arms),
-            "--spider.circle-number", str(spec.circles),
-            "--spider.space-radius", str(spec.ring_spacing_m),
-            "--default.lanenumber", str(spec.lanes),
-            "--default.speed", str(spec.speed_m_s),
+            "--spider.arm-number", spec.arms,
+            "--spider.circle-number", spec.circles,
+            "--spider.space-radius", spec.ring_spacing_m,
+            "--default.lanenumber", spec.lanes,
+            "--default.speed", spec.speed_m_s,
             "--default-junction-type", "traffic_light",
             "--tls.guess", "true",
             "--no-turnarounds", "true",
-            "--seed", str(spec.seed),
-            "-o", str(net),
+            "--seed", spec.seed,
         ],
-    )
-    home = sumo_home()
-    script = home / "tools" / "randomTrips.py" if home is not None else None
-    if script is None or not script.is_file():
-        raise ConfigError("SUMO's randomTrips.py not found; install eclipse-sumo or set SUMO_HOME")
-    routes = folder / "trips.rou.xml"
-    cmd = [
-        sys.executable, str(script),
-        "-n", str(net),
-        "-e", str(end_s),
-        "-p", str(spec.trip_period_s),
-        "--fringe-factor", "10",
-        "--validate",
-        "--seed", str(spec.seed),
-        "-o", str(routes),
-    ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=folder)
-    if proc.returncode != 0:
-        last = (proc.stderr or proc.stdout).strip().splitlines()
-        raise ConfigError(f"randomTrips.py failed: {last[-1] if last else proc.returncode}")
-    return net, routes
+    )  # fmt: skip
+    return net, random_trips(net, folder / "trips.rou.xml", end_s, spec.trip_period_s, spec.seed)
