@@ -58,13 +58,15 @@ def test_all_is_ordered_and_deduplicated(plan):
     scale = scale_from_plan(plan, "reduced")
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
-    assert len(keys) == len(set(keys)) == 104  # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too) and 24 of the calibration
+    # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too), 24 of the calibration,
+    # and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
+    assert len(keys) == len(set(keys)) == 104 + 4 * 3 * 7
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:
             assert position[need] < position[run.key]
-    first_learned = min(i for i, r in enumerate(runs) if r.kind != "controller")
-    assert all(r.kind == "controller" for r in runs[:first_learned])
+    first_learned = min(i for i, r in enumerate(runs) if r.kind not in ("controller", "network"))
+    assert all(r.kind in ("controller", "network") for r in runs[:first_learned])
     with pytest.raises(Exception, match="unknown scale"):
         scale_from_plan(plan, "huge")
 
