@@ -22,3 +22,32 @@ def reject_unknown_keys(known, data, where: str) -> None:
     unknown = sorted(set(data) - set(known))
     if unknown:
         raise ConfigError(f"unknown {where} setting(s) {', '.join(unknown)}; valid: {', '.join(sorted(known))}")
+
+
+def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -> None:
+    """Raise ``ConfigError`` for a dataclass field declared ``int``, ``float`` or ``bool`` whose value
+    is not one: strings from a TOML file (``"64"``, ``"no"``), NaN, and infinities (except the
+    fields in ``infinite_ok``). Comparisons with NaN are false, so range checks alone let it pass."""
+    import dataclasses
+    import math
+    import numbers
+
+    for f in dataclasses.fields(config):
+        kinds = {part.strip() for part in str(f.type).split("|")}
+        value = getattr(config, f.name)
+        if value is None and "None" in kinds:
+            continue
+        if "bool" in kinds:
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not true or false; write true or false (no quotes)")
+        elif any(k.startswith("tuple[") for k in kinds):
+            if not isinstance(value, (tuple, list)):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a list; write e.g. {f.name} = {list(f.default) if isinstance(f.default, tuple) else []!r}")
+        elif "int" in kinds and "float" not in kinds:
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a whole number; write e.g. {f.name} = {f.default!r}")
+        elif "float" in kinds:
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a number; write e.g. {f.name} = {f.default!r}")
+            if math.isnan(value) or (math.isinf(value) and f.name not in infinite_ok):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a finite number; give a number such as {f.default!r}")

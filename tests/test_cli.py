@@ -86,6 +86,15 @@ BAD_INPUTS = [
     (["evaluate", "--routes", "x.rou.xml"], "--routes needs --net"),
     (["evaluate", "--max-depart-delay-s", "soon"], "not a number"),
     (["evaluate", "--backend", "carrier-pigeon"], "unknown backend"),
+    # NaN passes every comparison, and infinities never end an episode
+    (["evaluate", "--min-green-s", "nan"], "min_green_s=nan is not a finite number"),
+    (["evaluate", "--yellow-s", "nan"], "yellow_s=nan is not a finite number"),
+    (["evaluate", "--warmup-s", "nan"], "warmup_s=nan is not a finite number"),
+    (["evaluate", "--max-depart-delay-s", "nan"], "max_depart_delay_s=nan is not a finite number"),
+    (["evaluate", "--control-step-s", "nan"], "control_step_s=nan is not a finite number"),
+    (["evaluate", "--seconds", "nan"], "episode_s=nan is not a finite number"),
+    (["evaluate", "--seconds", "inf"], "episode_s=inf is not a finite number"),
+    (["train", "--max-green-s", "nan", "--episodes", "1"], "max_green_s=nan is not a finite number"),
     (["frobnicate"], "invalid choice"),
     (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
     (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),
@@ -94,7 +103,7 @@ BAD_INPUTS = [
 
 @pytest.mark.parametrize("args,message", BAD_INPUTS)
 def test_bad_input_is_one_line_exit_2(args, message, tmp_path):
-    proc = run_cli(*args, "--out", str(tmp_path / "o")) if args[0] == "evaluate" else run_cli(*args)
+    proc = run_cli(*args, "--out", str(tmp_path / "o")) if args[0] in ("evaluate", "train") else run_cli(*args)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr

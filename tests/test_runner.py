@@ -247,3 +247,26 @@ def test_lockstep_stores_one_transition_per_decision(tmp_path):
             assert buf.rewards[d, 0] <= sum(0.99**j for j in range(len(span))) + 1e-6
     models = load_learners(latest_checkpoint(run), fake_spaces(config(), tmp_path), load_buffers=False)
     assert {m.num_timesteps for m in models.values()} == {20}  # the schedules still count control steps
+
+
+@pytest.mark.parametrize(
+    "change,message",
+    [
+        ({"save_replay_buffers": "no"}, "save_replay_buffers='no' is not true or false"),
+        ({"episodes": "fifty"}, "episodes='fifty' is not a whole number"),
+        ({"learner": {"batch_size": "64"}}, "batch_size='64' is not a whole number"),
+        ({"learner": {"hidden": 32}}, "hidden=32 is not a list"),
+        ({"learner": {"hidden": [32, 0]}}, "layer sizes >= 1"),
+        ({"learner": {"learning_rate": float("nan")}}, "learning_rate=nan is not a finite number"),
+        ({"env": {"timing": {"max_green_s": float("nan")}}}, "max_green_s=nan"),
+        ({"reward_scale": float("inf")}, "reward_scale=inf is not a finite number"),
+    ],
+)
+def test_toml_values_of_the_wrong_type_are_refused_before_anything_runs(tmp_path, change, message):
+    from sb3_tsc.errors import ConfigError
+    from sb3_tsc.runner.config import load_config, merged
+
+    base = load_config(Path(__file__).resolve().parents[1] / "experiments" / "configs" / "tuned.toml").to_dict()
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("(", r"\(")):
+        TrainConfig.from_dict(merged(base, change))
+    assert TrainConfig.from_dict(base).learner.max_grad_norm == 10.0

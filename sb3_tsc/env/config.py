@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from sb3_tsc.env.signals import SignalTiming
-from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,7 @@ class EnvConfig:
     sumo_args: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "env")
         if self.episode_s <= 0:
             raise ConfigError(f"episode_s={self.episode_s} is not positive; give a duration > 0 s")
         if self.warmup_s < 0:

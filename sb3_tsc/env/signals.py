@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, check_setting_types
 
 GREEN = "Gg"
 
@@ -45,6 +45,7 @@ class SignalTiming:
     max_green_s: float = 60.0
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "timing")
         for name in ("control_step_s", "min_green_s", "max_green_s"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name}={getattr(self, name)} is not positive; give a duration > 0 s")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
-from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 
 EPSILON_UNITS = ("control_steps", "learning_steps", "episodes")
 DECISIONS = ("choice_points", "every_step")
@@ -34,6 +34,7 @@ class ExplorationConfig:
     unit: str = "control_steps"
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "learner.exploration")
         if not 0 < self.decay <= 1:
             raise ConfigError(f"exploration decay {self.decay} is outside (0, 1]")
         if not 0 <= self.final <= 1:
@@ -57,6 +58,7 @@ class PERConfig:
     enabled: bool = True
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "learner.per")
         if self.alpha < 0 or not 0 <= self.beta_initial <= 1 or not 0 <= self.beta_final <= 1:
             raise ConfigError("PER needs alpha >= 0 and beta values in [0, 1]")
 
@@ -99,6 +101,9 @@ class LearnerConfig:
     per: PERConfig = field(default_factory=PERConfig)
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "learner", infinite_ok=("max_grad_norm",))
+        if not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in self.hidden):
+            raise ConfigError(f"learner hidden={list(self.hidden)} must list layer sizes >= 1, e.g. hidden = [32]")
         for name in ("batch_size", "buffer_size", "n_steps", "train_freq", "gradient_steps", "target_update_interval"):
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"learner {name}={getattr(self, name)} must be at least 1")
@@ -136,7 +141,7 @@ class LearnerConfig:
         if isinstance(per, dict):
             _reject_unknown(PERConfig, per, "learner.per")
             per = PERConfig(**per)
-        if "hidden" in data:
+        if isinstance(data.get("hidden"), (list, tuple)):  # anything else is refused in __post_init__
             data["hidden"] = tuple(data["hidden"])
         return cls(exploration=exploration, per=per, **data)
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from sb3_tsc.env import EnvConfig
-from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.learners.config import LearnerConfig
 from sb3_tsc.scenario import ScenarioConfig
 from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
@@ -97,6 +97,7 @@ class TrainConfig:
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "training")
         if isinstance(self.scenario, dict):
             object.__setattr__(self, "scenario", ScenarioConfig.from_dict(self.scenario))
         if self.scheme not in SCHEMES:
@@ -258,6 +259,7 @@ class EvalConfig:
     record_activations: bool = False
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "evaluation")
         if self.checkpoint is None and self.controller not in CONTROLLER_NAMES:
             raise ConfigError(f"unknown controller '{self.controller}'; choose one of {', '.join(CONTROLLER_NAMES)}")
         if not self.cycle_s > 0:
