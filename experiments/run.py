@@ -85,8 +85,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     t = p.add_argument_group("signals and SUMO")
     t.add_argument("--warmup-s", type=float, help=f"Max Pressure warm-up before control and metrics (default {ENV.warmup_s:g})")
     t.add_argument("--min-green-s", type=float, help=f"(default {TIMING.min_green_s:g})")
-    t.add_argument("--yellow-s", type=float, help=f"(default {TIMING.yellow_s:g})")
-    t.add_argument("--all-red-s", type=float, help=f"(default {TIMING.all_red_s:g})")
+    t.add_argument("--yellow-s", type=float, help=f"yellow of every light (default: each light's program's, else {TIMING.yellow_s:g})")
+    t.add_argument("--all-red-s", type=float, help=f"all-red of every light (default: each light's program's, else {TIMING.all_red_s:g})")
     t.add_argument("--control-step-s", type=float, help=f"(default {TIMING.control_step_s:g})")
     t.add_argument(
         "--max-depart-delay-s",
@@ -120,6 +120,8 @@ def _env_changes(args: argparse.Namespace) -> dict[str, Any]:
         timing.update(
             _given(control_step_s=args.control_step_s, yellow_s=args.yellow_s, all_red_s=args.all_red_s, min_green_s=args.min_green_s)
         )
+        if args.yellow_s is not None or args.all_red_s is not None:  # given: instead of the programs' own
+            changes["clearance_from_program"] = False
     if timing:
         changes["timing"] = timing
     return changes

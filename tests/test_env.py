@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
 from sb3_tsc.controllers import MaxPressure
-from sb3_tsc.env import EnvConfig, SignalTiming, TrafficSignalEnv
+from sb3_tsc.env import EnvConfig, SignalTiming, TrafficSignalEnv, transition_states
 from sb3_tsc.errors import ConfigError, EpisodeError
 from sb3_tsc.runner import make_env
 from sb3_tsc.scenario import FileScenario, GridScenario
@@ -251,3 +252,49 @@ def test_decision_points_follow_the_timing_rules(grid_net, empty_routes):
     assert decision[:15] == [False, False] + [True] * 10 + [False, False, True]
     # every step's had_choice is the decision flag of the observation it was chosen on
     assert [h for h, _d, _e in flags[1:]] == decision[:-1]
+
+
+def test_yellow_and_all_red_come_from_each_lights_program(tmp_path, grid_net, empty_routes):
+    """A program with 2 s yellow and 1 s all-red: the env shows them at a switch, in that order;
+    given yellow/all-red times replace the program's."""
+    import re
+
+    from sb3_tsc.env.topology import read_traffic_lights
+
+    text = Path(grid_net).read_text()
+    # 2 s yellow followed by a 1 s all-red phase, in every light's program
+    text = re.sub(r'<phase duration="3"\s+state="([ry]+)"/>', lambda m: f'<phase duration="2" state="{m.group(1)}"/><phase duration="1" state="{"r" * len(m.group(1))}"/>', text)
+    net = tmp_path / "clearance.net.xml"
+    net.write_text(text)
+    assert {(s.program_yellow_s, s.program_all_red_s) for s in read_traffic_lights(net).values()} == {(2.0, 1.0)}
+    env = TrafficSignalEnv(FileScenario(net_file=net, route_files=[empty_routes]), EnvConfig(episode_s=200.0, warmup_s=0.0))
+    assert set(env.clearance_s.values()) == {(2.0, 1.0)}
+    seen: list[tuple[float, str]] = []
+
+    class Recording:
+        def __init__(self, api):
+            self.api = api
+
+        def __getattr__(self, name):
+            return getattr(self.api, name)
+
+        def simulationStep(self, t):
+            seen.append((t, self.api.trafficlight.getRedYellowGreenState("X11")))
+            self.api.simulationStep(t)
+
+    try:
+        env.reset()
+        env.sim.api = Recording(env.sim.api)
+        for _ in range(2):  # minimum green: 10 s
+            env.step({a: 0 for a in env.agents})
+        seen.clear()
+        env.step({a: 1 for a in env.agents})
+        start = seen[0][0] - 2.0
+        yellow, red = transition_states(env.lights["X11"].stages[0], env.lights["X11"].stages[1])
+        # states shown up to each step: yellow until +2, all-red until +3, the new green until +5
+        assert seen == [(start + 2.0, yellow), (start + 3.0, red), (start + 5.0, env.lights["X11"].stages[1])]
+    finally:
+        env.close()
+    given = TrafficSignalEnv(FileScenario(net_file=net, route_files=[empty_routes]), EnvConfig(episode_s=200.0, warmup_s=0.0, clearance_from_program=False))
+    assert set(given.clearance_s.values()) == {(3.0, 0.0)}
+    given.close()

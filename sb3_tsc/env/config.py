@@ -46,6 +46,11 @@ class EnvConfig:
         Seed of the first episode; each later reset without a seed draws a new one from it.
     program_id:
         Traffic-light program whose green phases are the stages (default: each light's first).
+    clearance_from_program:
+        Each light's yellow and all-red between stages are those of its program (its longest
+        yellow phase, and the all-red phases after one) where the program has a yellow phase;
+        ``timing.yellow_s``/``all_red_s`` apply where it has none, and everywhere when False.
+        The thesis grid's program has 3 s yellow, the thesis's.
     sumo_args:
         Extra SUMO command-line options.
     """
@@ -62,6 +67,7 @@ class EnvConfig:
     gui: bool = False
     seed: int = 0
     program_id: str | None = None
+    clearance_from_program: bool = True
     sumo_args: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:

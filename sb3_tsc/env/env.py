@@ -119,6 +119,8 @@ class TrafficSignalEnv(ParallelEnv):
             }
             for a, s in self.lights.items()
         }
+        self.clearance_s = {a: self._light_clearance(s) for a, s in self.lights.items()}
+        """Yellow and all-red seconds of each light's transitions."""
         self.warmup_controller = warmup_controller
         self._rng = np.random.default_rng(self.config.seed)
         self._episode_seed: int | None = None
@@ -152,6 +154,19 @@ class TrafficSignalEnv(ParallelEnv):
         self.zones = ZoneWaiting(self._agent_lane_idx)
         lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
         self.turns = TurnCounter(lanes, lane_edge, {m for s in self.lights.values() for m in s.movements})
+
+    def _light_clearance(self, spec: TrafficLightSpec) -> tuple[float, float]:
+        timing = self.config.timing
+        if self.config.clearance_from_program and spec.program_yellow_s is not None:
+            yellow, all_red = spec.program_yellow_s, spec.program_all_red_s
+        else:
+            yellow, all_red = timing.yellow_s, timing.all_red_s
+        if yellow + all_red >= timing.control_step_s:
+            raise ConfigError(
+                f"traffic light '{spec.id}' has {yellow:g} s yellow and {all_red:g} s all-red in its program, no shorter than "
+                f"the {timing.control_step_s:g} s control step; lengthen control_step_s or set clearance_from_program = false"
+            )
+        return yellow, all_red
 
     # -- spaces -----------------------------------------------------------------------------------
     @functools.lru_cache(maxsize=None)
@@ -304,17 +319,21 @@ class TrafficSignalEnv(ParallelEnv):
                 yellow, red = self._transitions[agent][(timer.stage, target)]
                 switches.append((agent, yellow, red, self.lights[agent].stages[target]))
             timer.commit(target, timing.control_step_s)
-        if switches:
-            if timing.yellow_s > 0:
-                for agent, yellow, _red, _green in switches:
-                    api.trafficlight.setRedYellowGreenState(agent, yellow)
-                api.simulationStep(t0 + timing.yellow_s)
-            if timing.all_red_s > 0:
-                for agent, _yellow, red, _green in switches:
-                    api.trafficlight.setRedYellowGreenState(agent, red)
-                api.simulationStep(t0 + timing.transition_s)
-            for agent, _yellow, _red, green in switches:
-                api.trafficlight.setRedYellowGreenState(agent, green)
+        # every switching light shows its yellow, then its all-red, then the new green, each
+        # after its own clearance times; SUMO runs to each moment a light changes
+        changes: dict[float, list[tuple[str, str]]] = {}
+        for agent, yellow, red, green in switches:
+            yellow_s, all_red_s = self.clearance_s[agent]
+            if yellow_s > 0:
+                changes.setdefault(0.0, []).append((agent, yellow))
+            if all_red_s > 0:
+                changes.setdefault(yellow_s, []).append((agent, red))
+            changes.setdefault(yellow_s + all_red_s, []).append((agent, green))
+        for offset in sorted(changes):
+            if offset > 0:
+                api.simulationStep(t0 + offset)
+            for agent, state in changes[offset]:
+                api.trafficlight.setRedYellowGreenState(agent, state)
         api.simulationStep(t0 + timing.control_step_s)
 
     def _read(self) -> None:

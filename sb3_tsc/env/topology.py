@@ -42,6 +42,10 @@ class TrafficLightSpec:
     neighbours: list[str] = field(default_factory=list)
     links: list[tuple[int, str, str]] = field(default_factory=list)
     """Every controlled connection: (link index, incoming lane, outgoing lane)."""
+    program_yellow_s: float | None = None
+    """Longest yellow phase of the light's program (None: the program has none)."""
+    program_all_red_s: float = 0.0
+    """Longest run of all-red phases after a yellow in the program."""
 
     @property
     def n_stages(self) -> int:
@@ -83,12 +87,32 @@ def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> 
     return specs
 
 
-def _stages(tls, program_id: str | None) -> list[str]:
-    """The distinct green phases of the light's program, in program order."""
+def _program(tls, program_id: str | None):
     programs = tls.getPrograms()
     if program_id is not None and program_id not in programs:
         raise ScenarioError(f"traffic light '{tls.getID()}' has no program '{program_id}'; choose one of {sorted(programs)}")
-    program = programs[program_id] if program_id is not None else next(iter(programs.values()))
+    return programs[program_id] if program_id is not None else next(iter(programs.values()))
+
+
+def _clearance(tls, program_id: str | None) -> tuple[float | None, float]:
+    """The program's longest yellow phase and longest all-red run after a yellow (seconds)."""
+    phases = _program(tls, program_id).getPhases()
+    yellow: float | None = None
+    all_red = 0.0
+    for k, phase in enumerate(phases):
+        if any(ch in "yY" for ch in phase.state):
+            yellow = max(yellow or 0.0, float(phase.duration))
+            run, j = 0.0, (k + 1) % len(phases)
+            while j != k and set(phases[j].state) <= set("rs"):
+                run += float(phases[j].duration)
+                j = (j + 1) % len(phases)
+            all_red = max(all_red, run)
+    return yellow, all_red
+
+
+def _stages(tls, program_id: str | None) -> list[str]:
+    """The distinct green phases of the light's program, in program order."""
+    program = _program(tls, program_id)
     stages: list[str] = []
     for phase in program.getPhases():
         state = phase.state
@@ -102,6 +126,7 @@ def _stages(tls, program_id: str | None) -> list[str]:
 def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
     """One light's stages, lanes, movements and position (neighbours are linked afterwards)."""
     stages = _stages(tls, program_id)
+    yellow_s, all_red_s = _clearance(tls, program_id)
     incoming: list[str] = []
     lengths: dict[str, float] = {}
     movement_links: dict[tuple[str, str], list[int]] = {}
@@ -140,6 +165,8 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
         edge_lanes=edge_lanes,
         position=(float(junction_xy[0]), float(junction_xy[1])) if junction_xy else (0.0, 0.0),
         links=links,
+        program_yellow_s=yellow_s,
+        program_all_red_s=all_red_s,
     )
 
 
