@@ -51,10 +51,11 @@ def scale_rewards(env: ParallelEnv, scale: float) -> ParallelEnv:
 
 
 def pad_for_sharing(env: ParallelEnv, agent_id_feature: bool) -> ParallelEnv:
-    """SuperSuit: pad every agent to the largest observation, optionally append a one-hot agent id."""
+    """SuperSuit: pad every agent to the largest observation and action space (an agent with fewer
+    stages reads the extra actions as its stage 0), optionally append a one-hot agent id."""
     import supersuit
 
-    env = supersuit.pad_observations_v0(env)
+    env = supersuit.pad_action_space_v0(supersuit.pad_observations_v0(env))
     if agent_id_feature:
         env = supersuit.agent_indicator_v0(env, type_only=False)
     return env
