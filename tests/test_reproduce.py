@@ -59,8 +59,8 @@ def test_all_is_ordered_and_deduplicated(plan):
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
     # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too), 24 of the calibration,
-    # and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
-    assert len(keys) == len(set(keys)) == 104 + 4 * 3 * 7
+    # 3 baselines x 3 seeds on the validation episodes, and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
+    assert len(keys) == len(set(keys)) == 104 + 9 + 4 * 3 * 7
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:

@@ -243,7 +243,8 @@ def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path
                 curves[scheme] = runs
         if not curves:
             continue
-        fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+        fig, grid = plt.subplots(2, 3, figsize=(14, 8))
+        axes = grid[0]
         rows = []
         for ax, (column, label) in zip(axes, (("mean_avg_delay_s", "average delay (s)"), ("mean_queue_veh", "queued vehicles"), ("mean_fuel_ml_s", "fuel rate (ml/s)"))):
             for scheme, runs in curves.items():
@@ -261,14 +262,49 @@ def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)
+        rows += _validation_panels(grid[1], curves, root, config)
         path = _save(
             fig,
-            f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band",
+            f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band; "
+            "below: greedy validation episodes beside the baselines on the same episodes",
             scale.describe(),
             root / "training" / f"fig17_training_{config}.png",
         )
         written += [path, write_csv(root / "training" / f"curves_{config}.csv", rows)]
     return written
+
+
+VALIDATION_PANELS = (("val_avg_delay_s", "mean_avg_delay_s", "validation delay (s)"), ("val_trip_delay_s", "trip_delay_s", "validation trip delay (s)"), ("val_throughput_veh_h", "throughput_veh_h", "validation throughput (veh/h)"))
+
+
+def _validation_panels(axes, curves: dict[str, list[dict[str, np.ndarray]]], root: Path, config: str) -> list[dict[str, Any]]:
+    """Validation metrics of each scheme at its validated episodes (mean over seeds), and every
+    baseline on the same validation episodes as a horizontal line."""
+    rows = []
+    baselines = {c: load_summaries(_seed_dirs(root / "training" / "controllers" / c)) for c in CONTROLLERS}
+    episodes = max(min(len(r["episode"]) for r in runs) for runs in curves.values())
+    for ax, (column, summary_key, label) in zip(axes, VALIDATION_PANELS):
+        for scheme, runs in curves.items():
+            if column not in runs[0]:
+                continue
+            n_ep = min(len(r["episode"]) for r in runs)
+            y = np.array([r[column][:n_ep] for r in runs], dtype=float)
+            done = np.isfinite(y).all(axis=0)
+            if done.any():
+                x = np.arange(1, n_ep + 1)[done]
+                ax.plot(x, y[:, done].mean(axis=0), marker="o", label=scheme)
+                rows += [{"config": config, "scheme": scheme, "episode": int(e), "metric": column, "mean": float(v), "sd": float("nan"), "seeds": len(runs)} for e, v in zip(x, y[:, done].mean(axis=0))]
+        for controller, summaries in baselines.items():
+            if summaries:
+                value = float(np.mean([s[summary_key] for s in summaries]))
+                ax.axhline(value, ls="--", lw=1, color={"max-pressure": "k", "fixed-time": "tab:gray", "random": "tab:red"}[controller], label=f"{controller} ({len(summaries)} seeds)")
+                rows.append({"config": config, "scheme": controller, "episode": 0, "metric": column, "mean": value, "sd": float("nan"), "seeds": len(summaries)})
+        ax.set_xlim(0.5, episodes + 0.5)
+        ax.set_xlabel("training episode")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    return rows
 
 
 # -- weights (Fig. 16) ---------------------------------------------------------------------------------

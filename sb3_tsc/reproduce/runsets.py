@@ -153,6 +153,13 @@ def network_runs(scale: Scale, plan: dict[str, Any]) -> list[RunSpec]:
     return runs
 
 
+def validation_seed(seed: int) -> int:
+    """The seed of the validation episodes of a training run with ``seed``."""
+    from sb3_tsc.runner.config import TrainConfig
+
+    return TrainConfig(seed=seed).validation_seed
+
+
 def training_key(config: str, scheme: str, seed: int) -> str:
     return f"training/{config}/{scheme}/seed{seed}"
 
@@ -184,6 +191,10 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
             for scheme in sec["schemes"]:
                 for seed in seeds:
                     runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed), demand))
+        for controller in sec.get("controllers", []):
+            for seed in seeds:  # the validation episodes of the trainings of this seed
+                params = {"controller": controller, "seconds": scale.train_episode_s, "seed": validation_seed(seed), "demand": "train", **demand}
+                runs.append(RunSpec(f"training/controllers/{controller}/seed{seed}", "controller", params))
     elif name in ("testing", "fullscale"):  # fullscale: the testing runs of a smaller selection, for the paper scale
         for config in sec["configs"]:
             for scheme in sec["schemes"]:
