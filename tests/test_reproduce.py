@@ -51,7 +51,13 @@ def test_sensitivity_and_testing_runs(plan):
     # every run carries how it reads the demand (the calibrated default of the plan)
     assert {(r.params["reading"], r.params["demand_scale"]) for r in testing} == {("per_origin", 2.0)}
     training = experiment_runs("training", scale, plan)
-    assert len(training) == 18 and {r.kind for r in training} == {"train"}
+    assert len([r for r in training if r.kind == "train"]) == 18
+    baselines = [r for r in training if r.kind == "controller"]
+    # the baselines run the validation episodes: train demand, the training's length and validation seed
+    from sb3_tsc.runner import TrainConfig
+
+    assert {(r.params["demand"], r.params["seconds"]) for r in baselines} == {("train", 3000.0)}
+    assert sorted({r.params["seed"] for r in baselines}) == sorted(TrainConfig(seed=s).validation_seed for s in (0, 1, 2))
 
 
 def test_all_is_ordered_and_deduplicated(plan):
