@@ -212,3 +212,62 @@ def test_network_without_traffic_lights_raises(tmp_path):
     with pytest.raises(ScenarioError) as exc:
         read_traffic_lights(net)
     assert "no traffic lights" in _one_line(exc)
+
+
+@pytest.fixture(scope="module")
+def short_approach(tmp_path_factory):
+    """One light; its west approach is 40 m long behind an unsignalised junction."""
+    folder = tmp_path_factory.mktemp("short")
+    (folder / "n.nod.xml").write_text(
+        '<nodes><node id="w0" x="-300" y="0" type="priority"/><node id="w1" x="-40" y="0" type="priority"/>'
+        '<node id="c" x="0" y="0" type="traffic_light"/><node id="e" x="300" y="0" type="priority"/>'
+        '<node id="n" x="0" y="300" type="priority"/><node id="s" x="0" y="-300" type="priority"/>'
+        '<node id="w1n" x="-40" y="200" type="priority"/></nodes>'
+    )
+    edges = [("w0", "w1"), ("w1", "c"), ("c", "w1"), ("w1", "w0"), ("c", "e"), ("e", "c"), ("n", "c"), ("c", "n"), ("s", "c"), ("c", "s"), ("w1n", "w1"), ("w1", "w1n")]
+    (folder / "n.edg.xml").write_text("<edges>" + "".join(f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="1" speed="13.9"/>' for a, b in edges) + "</edges>")
+    net = folder / "short.net.xml"
+    run_tool("netconvert", ["-n", str(folder / "n.nod.xml"), "-e", str(folder / "n.edg.xml"), "--no-turnarounds", "true", "-o", str(net)])
+    return net
+
+
+def test_a_short_approach_is_sensed_upstream_across_an_unsignalised_junction(short_approach):
+    import sumolib
+
+    net = sumolib.net.readNet(str(short_approach))
+    light = read_traffic_lights(short_approach, detection_range_m=150.0)["c"]
+    approach = net.getLane("w1_c_0").getLength()
+    remaining = 150.0 - approach
+    # both lanes feeding the short approach, each from (its length - what the range has left)
+    expected = sorted((lane, net.getLane(lane).getLength() - remaining) for lane in ("w0_w1_0", "w1n_w1_0"))
+    got = sorted(light.upstream["w1_c_0"])
+    assert [lane for lane, _ in got] == [lane for lane, _ in expected]
+    assert [start for _, start in got] == pytest.approx([start for _, start in expected])
+    assert "e_c_0" not in light.upstream  # 300 m long: the lane itself covers the range
+    assert read_traffic_lights(short_approach)["c"].upstream == {}  # without a range, nothing upstream
+
+
+def test_the_probe_counts_a_queue_that_spills_back_past_the_junction(short_approach, tmp_path):
+    from sb3_tsc.env import EnvConfig, TrafficSignalEnv
+    from sb3_tsc.scenario import FileScenario
+
+    routes = tmp_path / "west.rou.xml"
+    routes.write_text('<routes><flow id="f" begin="0" end="120" period="3" from="w0_w1" to="c_e"/></routes>')
+    env = TrafficSignalEnv(FileScenario(net_file=short_approach, route_files=[routes]), EnvConfig(episode_s=200.0, warmup_s=0.0))
+    try:
+        env.reset()
+        spec = env.lights["c"]
+        west_red = next(k for k, state in enumerate(spec.stages) if all(state[i] == "r" for i, lane, _out in spec.links if lane == "w1_c_0"))
+        for _ in range(11):  # 55 s of red for the west approach: the queue grows past the 40 m link
+            env.step({"c": west_red})
+        api, snap = env.sim.api, env.snapshot
+        k = env.probe.index["w1_c_0"]
+        start = dict(spec.upstream["w1_c_0"])["w0_w1_0"]
+        upstream = [v for v in api.lane.getLastStepVehicleIDs("w0_w1_0") if api.vehicle.getLanePosition(v) >= start]
+        on_lane = list(api.lane.getLastStepVehicleIDs("w1_c_0"))
+        assert upstream, "the queue should reach past the junction"
+        assert snap.lane_count[k] == len(on_lane) + len(upstream)
+        assert snap.lane_halting[k] == sum(1 for v in on_lane + upstream if api.vehicle.getSpeed(v) < 0.1)
+        assert set(snap.lane_ids[k]) == set(on_lane + upstream)
+    finally:
+        env.close()

@@ -23,7 +23,10 @@ class EnvConfig:
         Seconds at the start of each episode under Max Pressure, before agents act and before
         metrics are recorded (thesis: 300).
     detection_range_m:
-        Sensing distance upstream of the stop line (thesis: 150).
+        Sensing distance upstream of the stop line (thesis: 150). Where an approach is shorter,
+        the zone continues upstream across unsignalised junctions into the lanes feeding it (a
+        signalised junction or the network's edge ends it; on the thesis grid the lanes end at
+        lights or entrances, so nothing changes there).
     vehicle_footprint_m:
         Length plus standstill gap used to turn counts into occupancy and queue ratios
         (thesis: 5 + 2 = 7 m).

@@ -99,7 +99,7 @@ class TrafficSignalEnv(ParallelEnv):
         self.work_dir = Path(work_dir)
         self.work_dir.mkdir(parents=True, exist_ok=True)
         self.inputs = self.scenario.materialise(self.work_dir, self.config.episode_s)
-        self.lights: dict[str, TrafficLightSpec] = read_traffic_lights(self.inputs.net_file, self.config.program_id)
+        self.lights: dict[str, TrafficLightSpec] = read_traffic_lights(self.inputs.net_file, self.config.program_id, self.config.detection_range_m)
         self.possible_agents = list(self.lights)
         self.agents: list[str] = []
         self.neighbours: dict[str, list[str]] = {a: list(s.neighbours) for a, s in self.lights.items()}
@@ -143,7 +143,8 @@ class TrafficSignalEnv(ParallelEnv):
                     if lane not in lengths:
                         lanes.append(lane)
                         lengths[lane] = spec.lane_lengths_m[lane]
-        self.probe = NetworkProbe(lanes, lengths, self.config.detection_range_m)
+        upstream = {lane: segs for s in self.lights.values() for lane, segs in s.upstream.items()}
+        self.probe = NetworkProbe(lanes, lengths, self.config.detection_range_m, upstream)
         idx = self.probe.index
         self._agent_lane_idx = {a: np.array([idx[l] for l in s.incoming_lanes]) for a, s in self.lights.items()}
         self._edge_lane_idx = {

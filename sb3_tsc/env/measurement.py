@@ -7,7 +7,9 @@ returns, so their cost is paid once per control step, not once per simulated sec
 
 A lane is sensed within ``detection_range_m`` of its stop line. Lanes no longer than the range
 are read whole from the lane counters; only vehicles on longer lanes are located one by one.
-A vehicle is *halting* below 0.1 m/s (SUMO's threshold and the thesis's).
+Where a lane's zone continues upstream across unsignalised junctions (``upstream``), the
+vehicles on those stretches count as the lane's. A vehicle is *halting* below 0.1 m/s (SUMO's
+threshold and the thesis's).
 """
 
 from __future__ import annotations
@@ -55,10 +57,14 @@ class NetworkProbe:
         Length of each lane.
     detection_range_m:
         Sensing distance upstream of the stop line.
+    upstream:
+        Sensed lane -> lanes upstream of it inside its zone, each with the position (m from its
+        start) from which its vehicles count.
     """
 
-    def __init__(self, lanes: list[str], lane_lengths_m: dict[str, float], detection_range_m: float) -> None:
+    def __init__(self, lanes: list[str], lane_lengths_m: dict[str, float], detection_range_m: float, upstream: dict[str, list[tuple[str, float]]] | None = None) -> None:
         self.lanes = list(lanes)
+        self.upstream = [(self.lanes.index(lane), up, start) for lane, segs in (upstream or {}).items() for up, start in segs]
         self.index = {lane: k for k, lane in enumerate(self.lanes)}
         self.range_m = detection_range_m
         # lanes longer than the range need per-vehicle positions; remember where their zone starts
@@ -73,7 +79,7 @@ class NetworkProbe:
     def attach(self, api) -> None:
         """Subscribe on a freshly started simulation."""
         self.api = api
-        for lane in self.lanes:
+        for lane in dict.fromkeys([*self.lanes, *(up for _k, up, _s in self.upstream)]):
             api.lane.subscribe(lane, _LANE_VARS)
         self._anchor = api.junction.getIDList()[0]
         # a context subscription with a radius larger than any network returns every vehicle
@@ -101,6 +107,14 @@ class NetworkProbe:
                 count[k] = len(inside)
                 halting[k] = sum(1 for v in inside if api.vehicle.getSpeed(v) < HALTING_SPEED_MPS)
                 ids[k] = tuple(inside)
+        for k, up, start in self.upstream:
+            r = lane_results.get(up)
+            if r is None:
+                continue
+            inside = [v for v in r[tc.LAST_STEP_VEHICLE_ID_LIST] if api.vehicle.getLanePosition(v) >= start]
+            count[k] += len(inside)
+            halting[k] += sum(1 for v in inside if api.vehicle.getSpeed(v) < HALTING_SPEED_MPS)
+            ids[k] = ids[k] + tuple(inside)
         vehicles = api.junction.getContextSubscriptionResults(self._anchor) or {}
         acc = {v: d[tc.VAR_ACCUMULATED_WAITING_TIME] for v, d in vehicles.items()}
         fuel = float(sum(d[tc.VAR_FUELCONSUMPTION] for d in vehicles.values()))

@@ -46,6 +46,9 @@ class TrafficLightSpec:
     """Longest yellow phase of the light's program (None: the program has none)."""
     program_all_red_s: float = 0.0
     """Longest run of all-red phases after a yellow in the program."""
+    upstream: dict[str, list[tuple[str, float]]] = field(default_factory=dict)
+    """Incoming lane -> lanes upstream of it that its detection zone reaches into, across
+    unsignalised junctions, with the position from which they count (m from the lane's start)."""
 
     @property
     def n_stages(self) -> int:
@@ -57,7 +60,7 @@ class TrafficLightSpec:
         return [m for m in self.movements if any(state[k] in GREEN for k in self.movement_links[m])]
 
 
-def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> dict[str, TrafficLightSpec]:
+def read_traffic_lights(net_file: str | Path, program_id: str | None = None, detection_range_m: float = 0.0) -> dict[str, TrafficLightSpec]:
     """Read every traffic light of a SUMO network.
 
     Parameters
@@ -66,6 +69,10 @@ def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> 
         A ``.net.xml`` file.
     program_id:
         Program whose green phases become the stages; default: the first program of each light.
+    detection_range_m:
+        Where an incoming lane is shorter than this, its zone continues upstream across
+        unsignalised junctions (into every lane feeding it) until this distance from the stop
+        line; a signalised junction or the network's edge ends it.
     """
     import sumolib  # imported here so that importing sb3_tsc stays cheap
 
@@ -84,7 +91,33 @@ def read_traffic_lights(net_file: str | Path, program_id: str | None = None) -> 
 
     specs = {tls.getID(): _light_spec(tls, program_id) for tls in sorted(lights, key=lambda t: t.getID())}
     _link_neighbours(specs)
+    if detection_range_m > 0:
+        for spec in specs.values():
+            spec.upstream = {lane: segs for lane in spec.incoming_lanes if (segs := _upstream_segments(net.getLane(lane), detection_range_m))}
     return specs
+
+
+SIGNALISED = ("traffic_light", "traffic_light_unregulated", "traffic_light_right_on_red")
+
+
+def _upstream_segments(lane, range_m: float) -> list[tuple[str, float]]:
+    """Lanes upstream of ``lane`` within ``range_m`` of its end, across unsignalised junctions:
+    (lane id, position from which vehicles on it are inside the zone)."""
+    segments: list[tuple[str, float]] = []
+    seen = {lane.getID()}
+    frontier = [(lane, range_m - lane.getLength())]
+    while frontier:
+        current, remaining = frontier.pop()
+        if remaining <= 0 or current.getEdge().getFromNode().getType() in SIGNALISED:
+            continue
+        for feeder in current.getIncoming():
+            if feeder.getID() in seen or feeder.getEdge().getFunction() == "internal":
+                continue
+            seen.add(feeder.getID())
+            length = feeder.getLength()
+            segments.append((feeder.getID(), max(0.0, length - remaining)))
+            frontier.append((feeder, remaining - length))
+    return segments
 
 
 def _program(tls, program_id: str | None):
