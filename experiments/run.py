@@ -281,6 +281,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from sb3_tsc.reproduce.report import write_reports
 
     plan = load_plan(args.plan)
+    if args.net or args.sumocfg:  # every run of the plan on your own files instead of the grid
+        ScenarioConfig(**_given(net=args.net, routes=args.routes, sumocfg=args.sumocfg)).build()  # checked before anything runs
+        files = _given(net=args.net and str(Path(args.net).resolve()), sumocfg=args.sumocfg and str(Path(args.sumocfg).resolve()))
+        if args.routes:
+            files["routes"] = [str(Path(r).resolve()) for r in args.routes]
+        plan["scenario"] = files
+    elif args.routes:
+        raise ConfigError("--routes needs --net; give the network the routes belong to")
     scale = scale_from_plan(plan, args.scale)
     out = Path(args.out)
     check_executor(args.executor, args.address)
@@ -358,6 +366,9 @@ def make_parser() -> argparse.ArgumentParser:
     rp.add_argument("--executor", choices=["local", "ray"], default="local", help="local processes (default) or a Ray cluster")
     rp.add_argument("--address", help="Ray cluster address for --executor ray (default: start a local Ray instance)")
     rp.add_argument("--plan", default=str(CONFIGS / "reproduce.toml"), help="experiment plan (default experiments/configs/reproduce.toml)")
+    rp.add_argument("--net", help="run every experiment on your own network (.net.xml) instead of the built-in grid; choose another --out")
+    rp.add_argument("--routes", nargs="+", help="route/trip files for --net")
+    rp.add_argument("--sumocfg", help="run every experiment on your own .sumocfg instead of the built-in grid; choose another --out")
     rp.set_defaults(func=cmd_reproduce)
 
     cp = sub.add_parser("compare", help="several controllers on the same scenario, tabulated")

@@ -205,3 +205,27 @@ def test_networks_made_with_sumo_tools_end_to_end(tmp_path, plan):
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert again.returncode == 0 and "3 run(s) already finished, 1 to go" in again.stdout
     assert (out / "networks" / "tiny" / "inputs" / "seed0" / "net.net.xml").is_file()
+
+
+def test_reproduce_on_your_own_sumocfg(tmp_path, grid_net):
+    """reproduce testing --sumocfg: training, test and baselines all on the user's files."""
+    import json
+    import shutil
+
+    shutil.copy(grid_net, tmp_path / "net.net.xml")
+    (tmp_path / "demand.rou.xml").write_text(
+        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
+        '  <flow id="f" type="car" begin="0" end="2000" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
+    )
+    cfg = tmp_path / "mine.sumocfg"
+    cfg.write_text('<configuration><input><net-file value="net.net.xml"/><route-files value="demand.rou.xml"/></input></configuration>')
+    text = PLAN.read_text().replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time", "random"]', 'schemes = ["idql"]\nconfigs = ["thesis"]\ncontrollers = ["max-pressure"]', 1)
+    cmd, out = quick_testing_command(tmp_path, text)
+    proc = subprocess.run([*cmd, "--sumocfg", str(cfg)], capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    trained = json.loads((out / "training" / "thesis" / "idql" / "seed0" / "config.json").read_text())["train"]
+    assert trained["scenario"]["sumocfg"] == str(cfg)
+    for run in ("testing/thesis/idql/seed0", "testing/controllers/max-pressure/seed0"):
+        saved = json.loads((out / run / "config.json").read_text())
+        assert saved["eval"]["scenario"]["sumocfg"] == str(cfg), run
+    assert "| thesis | idql | 1 |" in (out / "testing" / "headline.md").read_text()

@@ -89,7 +89,10 @@ def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | Eva
 
 
 def run_scenario(params: dict[str, Any], demand: str, rows: int = 4, cols: int = 4) -> ScenarioConfig:
-    """The built-in grid with ``demand``, read as the run's parameters say."""
+    """The run's own files, or the built-in grid with ``demand``, read as the run's parameters say."""
+    files = params.get("files")
+    if files:
+        return ScenarioConfig(net=files.get("net"), routes=tuple(files.get("routes", ())), sumocfg=files.get("sumocfg"))
     return ScenarioConfig(rows=rows, cols=cols, demand=demand, reading=params.get("reading"), demand_scale=params.get("demand_scale"))
 
 

@@ -81,13 +81,21 @@ def _seeds(section: dict[str, Any], scale: Scale) -> tuple[int, ...]:
     raise ConfigError(f"seeds must be 'first' or 'all', not {choice!r}")
 
 
-def demand_reading(plan: dict[str, Any]) -> dict[str, Any]:
-    """How every run of the plan reads the grid's schedules (``[scenario]``; default: the calibrated reading).
+SCENARIO_FILES = ("net", "routes", "sumocfg")
 
-    It is part of every run's parameters, so a run made with another reading is never taken for
-    a finished one.
+
+def demand_reading(plan: dict[str, Any]) -> dict[str, Any]:
+    """What every run of the plan simulates (``[scenario]``): the grid's schedules read as it says
+    (default: the calibrated reading), or your own files (``net``/``routes`` or ``sumocfg``, under
+    ``"files"``), which every run then trains and tests on.
+
+    It is part of every run's parameters, so a run made on another scenario is never taken for a
+    finished one.
     """
     section = plan.get("scenario", {})
+    files = {k: section[k] for k in SCENARIO_FILES if section.get(k)}
+    if files:
+        return {"files": {k: (list(v) if k == "routes" else str(v)) for k, v in files.items()}}
     return {"reading": section.get("reading", TEST_SCHEDULE.reading), "demand_scale": float(section.get("demand_scale", TEST_SCHEDULE.scale))}
 
 
