@@ -128,7 +128,11 @@ def _env_changes(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _scenario_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The scenario options given on the command line."""
+    """The scenario options given on the command line (grid options with your own files are refused)."""
+    if args.net or args.sumocfg:
+        grid = [f"--{k}" for k in ("rows", "cols", "demand") if getattr(args, k) is not None]
+        if grid:
+            raise ConfigError(f"{', '.join(grid)} apply to the built-in grid, not to --net/--sumocfg; drop them")
     return _given(
         rows=args.rows,
         cols=args.cols,

@@ -86,6 +86,8 @@ BAD_INPUTS = [
     (["evaluate", "--routes", "x.rou.xml"], "--routes needs --net"),
     (["evaluate", "--max-depart-delay-s", "soon"], "not a number"),
     (["evaluate", "--backend", "carrier-pigeon"], "unknown backend"),
+    (["evaluate", "--net", "x.net.xml", "--reading", "per_pair"], "--reading apply to the built-in grid"),
+    (["evaluate", "--sumocfg", "x.sumocfg", "--rows", "3"], "--rows apply to the built-in grid"),
     # NaN passes every comparison, and infinities never end an episode
     (["evaluate", "--min-green-s", "nan"], "min_green_s=nan is not a finite number"),
     (["evaluate", "--yellow-s", "nan"], "yellow_s=nan is not a finite number"),

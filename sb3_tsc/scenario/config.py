@@ -47,6 +47,9 @@ class ScenarioConfig:
             object.__setattr__(self, "probabilities", tuple(float(p) for p in self.probabilities))
         if self.routes and not (self.net or self.sumocfg):
             raise ConfigError("--routes needs --net; give the network the routes belong to")
+        grid_only = [name for name in ("probabilities", "reading", "demand_scale") if getattr(self, name) is not None]
+        if self.uses_files and grid_only:
+            raise ConfigError(f"{', '.join('--' + n.replace('_', '-') for n in grid_only)} apply to the built-in grid, not to --net/--sumocfg; drop them")
 
     @property
     def uses_files(self) -> bool:
