@@ -47,7 +47,7 @@ def test_sensitivity_and_testing_runs(plan):
     evals = [r for r in testing if r.kind == "evaluate"]
     assert len(evals) == 2 * 3 * 3  # configs x schemes x seeds
     controllers = sorted((r.params["controller"], r.params["seed"]) for r in testing if r.kind == "controller")
-    assert controllers == [(c, s) for c in ("fixed-time", "max-pressure", "random") for s in (0, 1, 2)]
+    assert controllers == [(c, s) for c in ("fixed-time", "max-pressure", "max-pressure-lane", "random") for s in (0, 1, 2)]
     # every run carries how it reads the demand (the calibrated default of the plan)
     assert {(r.params["reading"], r.params["demand_scale"]) for r in testing} == {("per_origin", 2.0)}
     training = experiment_runs("training", scale, plan)
@@ -65,8 +65,9 @@ def test_all_is_ordered_and_deduplicated(plan):
     runs = plan_runs(["all"], scale, plan)
     keys = [r.key for r in runs]
     # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too), 24 of the calibration,
-    # 3 baselines x 3 seeds on the validation episodes, and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
-    assert len(keys) == len(set(keys)) == 104 + 9 + 4 * 3 * 7
+    # Max Pressure on lanes beside the test baselines (3 seeds), 3 baselines x 3 seeds on the validation episodes,
+    # and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
+    assert len(keys) == len(set(keys)) == 104 + 3 + 9 + 4 * 3 * 7
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:

@@ -18,9 +18,8 @@ import numpy as np
 
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.runsets import Scale
-from sb3_tsc.reproduce.tables import ci95, markdown_table, write_csv
+from sb3_tsc.reproduce.tables import BASELINES, ci95, markdown_table, write_csv
 
-CONTROLLERS = ("max-pressure", "fixed-time", "random")
 SCHEMES = ("idql", "s2rl", "s2r2l")
 QUANTITIES = (("mean_avg_delay_s", "delay (s)"), ("trip_delay_s", "trip delay (s)"), ("throughput_veh_h", "throughput (veh/h)"))
 BASELINE = "max-pressure"
@@ -47,7 +46,7 @@ def seed_summaries(folder: Path) -> dict[str, dict[str, Any]]:
 def headline_rows(root: Path, configs: list[str]) -> list[dict[str, Any]]:
     """One row per baseline and per (config, scheme) with finished test runs."""
     groups: list[tuple[str, str, dict[str, dict[str, Any]]]] = []
-    for c in CONTROLLERS:
+    for c in BASELINES:
         groups.append(("-", c, seed_summaries(root / "testing" / "controllers" / c)))
     for config in configs:
         for s in SCHEMES:

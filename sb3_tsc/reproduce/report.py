@@ -20,6 +20,7 @@ from sb3_tsc.reproduce.headline import report_headline
 from sb3_tsc.reproduce.networks import report_networks
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.tables import (
+    BASELINES,
     METRICS,
     ci95,
     intersection_table,
@@ -33,7 +34,7 @@ from sb3_tsc.reproduce.tables import (
 )
 
 SCHEMES = ("idql", "s2rl", "s2r2l")
-CONTROLLERS = ("max-pressure", "fixed-time", "random")
+CONTROLLERS = BASELINES
 SERIES = [("avg_delay_s", "average delay (s)"), ("queue_veh", "queued vehicles"), ("fuel_ml_s", "fuel rate (ml/s)")]
 
 
@@ -297,7 +298,7 @@ def _validation_panels(axes, curves: dict[str, list[dict[str, np.ndarray]]], roo
         for controller, summaries in baselines.items():
             if summaries:
                 value = float(np.mean([s[summary_key] for s in summaries]))
-                ax.axhline(value, ls="--", lw=1, color={"max-pressure": "k", "fixed-time": "tab:gray", "random": "tab:red"}[controller], label=f"{controller} ({len(summaries)} seeds)")
+                ax.axhline(value, ls="--", lw=1, color={"max-pressure": "k", "max-pressure-lane": "tab:purple", "fixed-time": "tab:gray", "random": "tab:red"}[controller], label=f"{controller} ({len(summaries)} seeds)")
                 rows.append({"config": config, "scheme": controller, "episode": 0, "metric": column, "mean": value, "sd": float("nan"), "seeds": len(summaries)})
         ax.set_xlim(0.5, episodes + 0.5)
         ax.set_xlabel("training episode")

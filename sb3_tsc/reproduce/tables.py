@@ -22,6 +22,10 @@ METRICS = [
 ]
 
 
+BASELINES = ("max-pressure", "max-pressure-lane", "fixed-time", "random")
+"""The rule-based controllers reported beside the learners (rows appear where their runs exist);
+``max-pressure`` (the thesis's equations on edges) is the one changes are measured against."""
+
 REFERENCE = Path(__file__).resolve().parents[2] / "experiments" / "reference"
 """The thesis's published numbers (Tables 4 to 6), as CSV."""
 
