@@ -139,11 +139,12 @@ def test_quick_testing_end_to_end(tmp_path):
     for run in ("training/thesis/s2r2l/seed0", "testing/thesis/s2r2l/seed0", "testing/controllers/max-pressure/seed0"):
         assert (out / run / "run.json").is_file()
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert again.returncode == 0 and "9 run(s) already finished, 0 to go" in again.stdout  # 3 trainings, 3 tests, 3 controllers
+    assert again.returncode == 0 and "10 run(s) already finished, 0 to go" in again.stdout  # 3 trainings, 3 tests, 4 controllers
 
 
 def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
-    text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time", "random"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
+    text = PLAN.read_text().replace('configs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "max-pressure-lane", "fixed-time", "random"]', 'configs = ["no-such-config"]\ncontrollers = ["max-pressure"]')
+    assert 'configs = ["no-such-config"]' in text
     text = text.replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["no-such-config"]', 'schemes = ["s2r2l"]\nconfigs = ["no-such-config"]')
     cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
@@ -220,7 +221,12 @@ def test_reproduce_on_your_own_sumocfg(tmp_path, grid_net):
     )
     cfg = tmp_path / "mine.sumocfg"
     cfg.write_text('<configuration><input><net-file value="net.net.xml"/><route-files value="demand.rou.xml"/></input></configuration>')
-    text = PLAN.read_text().replace('schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "fixed-time", "random"]', 'schemes = ["idql"]\nconfigs = ["thesis"]\ncontrollers = ["max-pressure"]', 1)
+    text = PLAN.read_text().replace(
+        'schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "max-pressure-lane", "fixed-time", "random"]',
+        'schemes = ["idql"]\nconfigs = ["thesis"]\ncontrollers = ["max-pressure"]',
+        1,
+    )
+    assert 'schemes = ["idql"]\nconfigs = ["thesis"]' in text
     cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run([*cmd, "--sumocfg", str(cfg)], capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stdout + proc.stderr
