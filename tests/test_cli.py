@@ -142,39 +142,17 @@ def test_own_network_and_routes(tmp_path, grid_net):
     assert proc.returncode == 2 and "SUMO could not start" in proc.stderr
 
 
-def test_sumocfg_scenario(tmp_path, grid_net):
-    import shutil
-
-    shutil.copy(grid_net, tmp_path / "net.net.xml")
-    (tmp_path / "demand.rou.xml").write_text(
-        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
-        '  <flow id="f" type="car" begin="0" end="400" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
-    )
-    (tmp_path / "run.sumocfg").write_text(
-        "<configuration><input>"
-        '<net-file value="net.net.xml"/><route-files value="demand.rou.xml"/>'
-        "</input></configuration>"
-    )
+def test_sumocfg_scenario(tmp_path, own_sumocfg):
+    own_sumocfg(end=400.0)
     proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--seconds", "400", "--warmup-s", "100", "--out", str(tmp_path / "cfg"), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "cfg" / "summary.json").read_text())
     assert summary["arrived"] > 0 and summary["intersections"]["X11"]["queue_veh"] >= 0
 
 
-def test_time_counts_from_the_scenarios_begin(tmp_path, grid_net):
+def test_time_counts_from_the_scenarios_begin(tmp_path, own_sumocfg):
     """A scenario that starts at 7:00: the .sumocfg's begin..end is the episode, warm-up included."""
-    import shutil
-
-    shutil.copy(grid_net, tmp_path / "net.net.xml")
-    (tmp_path / "demand.rou.xml").write_text(
-        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
-        '  <flow id="f" type="car" begin="25200" end="26100" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
-    )
-    (tmp_path / "run.sumocfg").write_text(
-        "<configuration><input>"
-        '<net-file value="net.net.xml"/><route-files value="demand.rou.xml"/>'
-        '</input><time><begin value="7:00:00"/><end value="25800"/></time></configuration>'
-    )
+    own_sumocfg(begin=25200.0, end=26100.0, time='<begin value="7:00:00"/><end value="25800"/>')
     proc = run_cli("evaluate", "--sumocfg", str(tmp_path / "run.sumocfg"), "--warmup-s", "100", "--out", str(tmp_path / "cfg"), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "cfg" / "summary.json").read_text())
@@ -204,20 +182,12 @@ def test_vehicles_read_ahead_are_not_counted_as_dropped(tmp_path, grid_net):
     assert summary["loaded"] > summary["departed"] + summary["backlog_end"]  # read ahead of their departure
 
 
-def test_train_and_evaluate_on_a_sumocfg(tmp_path, grid_net):
+def test_train_and_evaluate_on_a_sumocfg(tmp_path, own_sumocfg):
     """Learners trained on a user's .sumocfg are evaluated on it by default; a network whose
     lights differ is refused in one line, and options that do not apply are errors."""
-    import shutil
-
     from sb3_tsc.scenario import GridSpec, build_grid
 
-    shutil.copy(grid_net, tmp_path / "net.net.xml")
-    (tmp_path / "demand.rou.xml").write_text(
-        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
-        '  <flow id="f" type="car" begin="0" end="2000" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
-    )
-    cfg = tmp_path / "run.sumocfg"
-    cfg.write_text('<configuration><input><net-file value="net.net.xml"/><route-files value="demand.rou.xml"/></input></configuration>')
+    cfg = own_sumocfg()
     run = tmp_path / "train"
     proc = run_cli("train", "--scheme", "idql", "--episodes", "1", "--sumocfg", str(cfg), "--seconds", "400", "--warmup-s", "100", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr

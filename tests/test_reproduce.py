@@ -209,18 +209,11 @@ def test_networks_made_with_sumo_tools_end_to_end(tmp_path, plan):
     assert (out / "networks" / "tiny" / "inputs" / "seed0" / "net.net.xml").is_file()
 
 
-def test_reproduce_on_your_own_sumocfg(tmp_path, grid_net):
+def test_reproduce_on_your_own_sumocfg(tmp_path, own_sumocfg):
     """reproduce testing --sumocfg: training, test and baselines all on the user's files."""
     import json
-    import shutil
 
-    shutil.copy(grid_net, tmp_path / "net.net.xml")
-    (tmp_path / "demand.rou.xml").write_text(
-        '<routes>\n  <vType id="car" length="5" minGap="2"/>\n'
-        '  <flow id="f" type="car" begin="0" end="2000" from="In11_X11" to="X41_Out11" probability="0.2"/>\n</routes>\n'
-    )
-    cfg = tmp_path / "mine.sumocfg"
-    cfg.write_text('<configuration><input><net-file value="net.net.xml"/><route-files value="demand.rou.xml"/></input></configuration>')
+    cfg = own_sumocfg()
     text = PLAN.read_text().replace(
         'schemes = ["idql", "s2rl", "s2r2l"]\nconfigs = ["thesis", "tuned"]\ncontrollers = ["max-pressure", "max-pressure-lane", "fixed-time", "random"]',
         'schemes = ["idql"]\nconfigs = ["thesis"]\ncontrollers = ["max-pressure"]',

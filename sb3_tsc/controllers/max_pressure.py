@@ -26,6 +26,8 @@ from typing import Any
 
 import numpy as np
 
+from sb3_tsc.errors import ConfigError
+
 
 class MaxPressure:
     """Max Pressure controller.
@@ -122,8 +124,6 @@ class LaneMaxPressure:
 
     def __init__(self, permissive_weight: float = 0.5) -> None:
         if not 0.0 <= float(permissive_weight) <= 1.0:
-            from sb3_tsc.errors import ConfigError
-
             raise ConfigError(f"permissive_weight {permissive_weight} is outside [0, 1]; give a weight between 0 and 1")
         self.permissive_weight = float(permissive_weight)
         self._stages: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_tsc.controllers import CONTROLLERS
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.learners.config import LearnerConfig
@@ -220,7 +221,7 @@ def load_config(path: str | Path) -> TrainConfig:
     return TrainConfig.from_dict(data)
 
 
-CONTROLLER_NAMES = ("max-pressure", "max-pressure-lane", "fixed-time", "random", "sumo-static", "sumo-actuated")
+CONTROLLER_NAMES = tuple(CONTROLLERS)
 DEFAULT_COMPARE_SECONDS = 4000.0
 """Episode length of a comparison of controllers unless another is given."""
 

@@ -12,8 +12,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from sb3_tsc import __version__
-from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage
-from sb3_tsc.controllers import make_controller as controller_by_name
+from sb3_tsc.controllers import make_controller as make_named_controller
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
 from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
@@ -109,13 +108,8 @@ def _provenance() -> dict[str, str]:
 
 def make_controller(config: EvalConfig) -> Any:
     """The rule-based controller an evaluation names (the random one seeded with the episode's seed)."""
-    if config.controller == "fixed-time":
-        return FixedTime(cycle_s=config.cycle_s)
-    if config.controller == "random":
-        return RandomStage(seed=config.env.seed)
-    if config.controller == "max-pressure":
-        return MaxPressure()
-    return controller_by_name(config.controller)
+    settings = {"fixed-time": {"cycle_s": config.cycle_s}, "random": {"seed": config.env.seed}}
+    return make_named_controller(config.controller, **settings.get(config.controller, {}))
 
 
 def checkpoint_config(
