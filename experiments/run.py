@@ -41,6 +41,11 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _cycle(text: str) -> float | str:
+    """A fixed-time cycle: seconds, or ``program`` for each light's own."""
+    return "program" if text == "program" else _positive(float)(text)
+
+
 def _positive(kind: type):
     def parse(text: str):
         try:
@@ -153,7 +158,8 @@ def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
     if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
         defaults = {**defaults, "episode_s": horizon}
     env = EnvConfig.from_dict({**defaults, **_env_changes(args), **_given(seed=args.seed)})
-    return EvalConfig(env=env, scenario=scenario, **_given(controller=getattr(args, "controller", None), cycle_s=args.cycle_s))
+    cycle = {} if args.cycle_s is None else {"cycle_s": None if args.cycle_s == "program" else args.cycle_s}
+    return EvalConfig(env=env, scenario=scenario, **_given(controller=getattr(args, "controller", None)), **cycle)
 
 
 def _default_out(command: str) -> Path:
@@ -353,11 +359,11 @@ def make_parser() -> argparse.ArgumentParser:
     ev.add_argument(
         "--controller",
         help=f"max-pressure (thesis equations 5.1-5.3, on edges), max-pressure-lane (on lanes; the stronger benchmark with turn lanes), "
-        "fixed-time, random, or the network's own programs run by SUMO: sumo-static, sumo-actuated "
+        "fixed-time, random, or the network's own programs run by SUMO: sumo-static, sumo-actuated, sumo-delay "
         f"(default {EVAL.controller})",
     )
     ev.add_argument("--checkpoint", metavar="DIR", help="evaluate the trained learners of a training run (greedy)")
-    ev.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")
+    ev.add_argument("--cycle-s", type=_cycle, help=f"fixed-time cycle length in s, or 'program' for each light's own (default {EVAL.cycle_s:g}; the splits are the program's)")
     _add_episode_args(ev, default_seconds=f"{ENV.episode_s:g}; with --checkpoint the run's")
     _add_scenario_args(ev)
     ev.set_defaults(func=cmd_evaluate)
@@ -377,7 +383,7 @@ def make_parser() -> argparse.ArgumentParser:
 
     cp = sub.add_parser("compare", help="several controllers on the same scenario, tabulated")
     cp.add_argument("--controllers", nargs="+", default=["max-pressure", "fixed-time"], help="controllers to compare")
-    cp.add_argument("--cycle-s", type=_positive(float), help=f"fixed-time cycle length (default {EVAL.cycle_s:g})")
+    cp.add_argument("--cycle-s", type=_cycle, help=f"fixed-time cycle length in s, or 'program' for each light's own (default {EVAL.cycle_s:g}; the splits are the program's)")
     _add_episode_args(cp, default_seconds=f"{DEFAULT_COMPARE_SECONDS:g}")
     _add_scenario_args(cp)
     cp.set_defaults(func=cmd_compare)

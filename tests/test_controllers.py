@@ -9,6 +9,7 @@ from sb3_tsc.controllers import FixedTime, MaxPressure, RandomStage, make_contro
 from sb3_tsc.env import EnvConfig, SignalTiming, StageTimer, TrafficSignalEnv, read_traffic_lights
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner import make_env
+from sb3_tsc.runner.config import ScenarioConfig
 from sb3_tsc.scenario import GridScenario
 
 
@@ -113,15 +114,62 @@ def test_max_pressure_matches_lqf_in_simulation():
     assert checked > 500
 
 
+def _fixed_time_act(lights, cycle_s, elapsed):
+    env = FakeEnv(lights, {}, {}, elapsed=elapsed)
+    controller = FixedTime(cycle_s=cycle_s)
+    controller.reset(env)
+    return set(controller.act(env).values())
+
+
 def test_fixed_time_equal_splits(lights):
-    env = FakeEnv(lights, {}, {}, elapsed=25.0)
-    assert set(FixedTime(cycle_s=60.0).act(env).values()) == {0}  # 25 s < 30 s split
-    env = FakeEnv(lights, {}, {}, elapsed=30.0)
-    assert set(FixedTime(cycle_s=60.0).act(env).values()) == {1}
-    env = FakeEnv(lights, {}, {}, elapsed=10.0)
-    assert set(FixedTime(cycle_s=10.0).act(env).values()) == {1}  # 5 s split raised to the 10 s min green
+    # the grid's program gives each of its two stages 42 s green + 3 s yellow: equal shares
+    assert all(spec.program_stage_s == [45.0, 45.0] for spec in lights.values())
+    assert _fixed_time_act(lights, 60.0, 25.0) == {0}  # 25 s < 30 s split
+    assert _fixed_time_act(lights, 60.0, 30.0) == {1}
+    assert _fixed_time_act(lights, 10.0, 10.0) == {1}  # 5 s split raised to the 10 s min green
+    assert _fixed_time_act(lights, None, 40.0) == {0}  # the program's own 90 s cycle: 45 s each
+    assert _fixed_time_act(lights, None, 45.0) == {1}
     with pytest.raises(ConfigError):
         FixedTime(cycle_s=0)
+
+
+PROGRAM_NET_TLS = """
+    <tlLogic id="C" type="static" programID="0" offset="0">
+        <phase duration="2" state="rrrr"/>
+        <phase duration="30" state="GGrr"/>
+        <phase duration="4" state="yyrr"/>
+        <phase duration="12" state="rrGg"/>
+        <phase duration="3" state="rryy"/>
+        <phase duration="1" state="rrrr"/>
+    </tlLogic>
+"""
+
+
+def test_fixed_time_takes_the_programs_splits(tmp_path, grid_net):
+    # a grid light's program replaced by an unequal one: stage 0 owns 30 + 4 s, stage 1 owns
+    # 12 + 3 + 1 s and the leading 2 s all-red (it wraps to the last stage): 34 s and 18 s
+    import re
+
+    text = grid_net.read_text()
+    light = re.search(r'<tlLogic id="(\w+)"', text).group(1)
+    block = re.search(rf'<tlLogic id="{light}".*?</tlLogic>', text, re.S).group(0)
+    states = re.findall(r'state="(\w+)"', block)
+    green0, green1 = states[0], states[2]
+    yellow0, yellow1 = states[1], states[3]
+    red = "r" * len(green0)
+    program = (
+        PROGRAM_NET_TLS.replace('id="C"', f'id="{light}"').replace("GGrr", green0).replace("yyrr", yellow0)
+        .replace("rrGg", green1).replace("rryy", yellow1).replace("rrrr", red)
+    )
+    net = tmp_path / "unequal.net.xml"
+    net.write_text(text.replace(block, program.strip()))
+    spec = read_traffic_lights(net)[light]
+    assert spec.program_stage_s == [34.0, 18.0]
+    single = {light: spec}
+    assert _fixed_time_act(single, None, 30.0) == {0}
+    assert _fixed_time_act(single, None, 35.0) == {1}  # 34 s share over
+    assert _fixed_time_act(single, 104.0, 55.0) == {0}  # twice the cycle: 68 s, capped at the 60 s max green
+    assert _fixed_time_act(single, 104.0, 60.0) == {1}
 
 
 def test_make_controller_and_random(lights):
@@ -232,20 +280,27 @@ def test_lane_max_pressure_reads_every_link_of_the_grid(lights):
         env.close()
 
 
-@pytest.mark.parametrize("kind", ["static", "actuated"])
-def test_sumo_runs_the_networks_own_program(kind, grid_net, empty_routes):
+@pytest.mark.parametrize("kind, sumo_type", [("static", 0), ("actuated", 3), ("delay", 5)])  # TraCI's tlLogic type codes
+def test_sumo_runs_the_networks_own_program(kind, sumo_type, grid_net, empty_routes):
     """After the controller's reset SUMO runs the lights: their states are the program's phases,
-    yellow included, whatever the agents request."""
+    yellow included, whatever the agents request, under the logic of the named kind."""
     from sb3_tsc.controllers import SumoProgram
     from sb3_tsc.scenario import FileScenario
 
     env = make_env(FileScenario(net_file=grid_net, route_files=[empty_routes]), EnvConfig(episode_s=400.0, warmup_s=0.0, seed=1))
     try:
+        controller = SumoProgram(kind)
+        controller.prepare(env)  # SUMO loads the actuated and delay-based programs at its start
         env.reset()
         api = env.sim.api
         program_states = {a: {p.state for p in api.trafficlight.getAllProgramLogics(a)[0].phases} for a in env.lights}
-        controller = SumoProgram(kind)
         controller.reset(env)
+        for a in env.lights:
+            running = [g for g in api.trafficlight.getAllProgramLogics(a) if g.programID == api.trafficlight.getProgram(a)]
+            assert running[0].type == sumo_type
+            greens = [p for p in running[0].phases if "G" in p.state and "y" not in p.state]
+            if kind != "static":  # the grid's program leaves them open: the env's 10/60 s
+                assert {(p.minDur, p.maxDur) for p in greens} == {(10.0, 60.0)}
         seen: dict[str, set[str]] = {a: set() for a in env.lights}
         while env.agents:
             env.step({a: 1 for a in env.agents})  # ignored: SUMO runs the program
@@ -253,8 +308,67 @@ def test_sumo_runs_the_networks_own_program(kind, grid_net, empty_routes):
                 seen[a].add(api.trafficlight.getRedYellowGreenState(a))
         for a in env.lights:
             assert seen[a] <= program_states[a] and any("y" in s for s in seen[a]), a
-            assert api.trafficlight.getProgram(a) == ("0" if kind == "static" else "sb3-actuated")
+            assert api.trafficlight.getProgram(a) == ("0" if kind == "static" else f"sb3-{kind}")
     finally:
         env.close()
     with pytest.raises(ConfigError, match="program kind"):
         SumoProgram("delay_based")
+
+
+def test_sumo_programs_join_a_configurations_own_additional_files(tmp_path, grid_net, empty_routes):
+    """With a .sumocfg, the programs file is added to the configuration's additional files
+    (an ``-a`` on the command line would otherwise replace them)."""
+    from sb3_tsc.controllers import SumoProgram
+    from sb3_tsc.scenario import FileScenario
+
+    detectors = tmp_path / "own.add.xml"
+    detectors.write_text('<additional><inductionLoop id="mine" lane="X11_X12_0" pos="10" period="60" file="NUL"/></additional>')
+    cfg = tmp_path / "own.sumocfg"
+    cfg.write_text(
+        f'<configuration><input><net-file value="{grid_net}"/><route-files value="{empty_routes}"/>'
+        f'<additional-files value="{detectors.name}"/></input></configuration>'
+    )
+    env = make_env(FileScenario(sumocfg=cfg), EnvConfig(episode_s=60.0, warmup_s=0.0, seed=1))
+    try:
+        SumoProgram("actuated").prepare(env)
+        env.reset()
+        api = env.sim.api
+        assert "mine" in api.inductionloop.getIDList()
+        assert all("sb3-actuated" in {g.programID for g in api.trafficlight.getAllProgramLogics(a)} for a in env.lights)
+    finally:
+        env.close()
+
+
+# Edge Max Pressure on the thesis grid (test demand, seed 0, 300 s warm-up, 1500 s recorded): the
+# hash of its requests and the agents' rewards, recorded with the code before Max Pressure on lanes,
+# SUMO's programs and upstream detection were added.
+PINNED_EDGE_MP = {"steps": 300, "switches": 1627, "sha256": "5eda581aae17b6d15e06f5717aa7ebb3b29cbc121711f897a902ecd82dac2a7d"}
+
+
+def test_edge_max_pressure_decides_on_the_grid_as_before():
+    import hashlib
+    import json
+    from importlib.metadata import version
+
+    if version("eclipse-sumo") != "1.28.0":
+        pytest.skip("the pinned decisions were recorded with eclipse-sumo 1.25.0")
+    env = make_env(ScenarioConfig(demand="test"), EnvConfig(episode_s=1800.0, warmup_s=300.0, seed=0), tripinfo=False)
+    mp = MaxPressure()
+    try:
+        env.reset(seed=0)
+        mp.reset(env)
+        digest = hashlib.sha256()
+        steps = switches = 0
+        previous = None
+        while env.agents:
+            actions = mp.act(env)
+            digest.update(json.dumps(sorted(actions.items())).encode())
+            if previous is not None:
+                switches += sum(actions[a] != previous[a] for a in actions)
+            previous = actions
+            _obs, rewards, *_ = env.step(actions)
+            digest.update(json.dumps(sorted((a, round(r, 6)) for a, r in rewards.items())).encode())
+            steps += 1
+    finally:
+        env.close()
+    assert {"steps": steps, "switches": switches, "sha256": digest.hexdigest()} == PINNED_EDGE_MP

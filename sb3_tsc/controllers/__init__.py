@@ -19,6 +19,7 @@ CONTROLLERS = {
     "random": RandomStage,
     "sumo-static": lambda: SumoProgram("static"),
     "sumo-actuated": lambda: SumoProgram("actuated"),
+    "sumo-delay": lambda: SumoProgram("delay"),
 }
 
 

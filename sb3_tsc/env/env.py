@@ -284,6 +284,13 @@ class TrafficSignalEnv(ParallelEnv):
             args += ["--start", "true", "--quit-on-end", "true"]
         return args + list(c.sumo_args)
 
+    def load_additional_file(self, path: str | Path) -> None:
+        """Have SUMO load ``path`` (an additional file, e.g. signal programs) from the next
+        ``reset`` on, beside the scenario's own additional files."""
+        path = Path(path)
+        if path not in self.inputs.additional_files:
+            self.inputs.additional_files.append(path)
+
     def release_signals(self) -> None:
         """Let SUMO run the lights' programs for the rest of the episode: from now on the env
         only measures (stage requests are ignored); the next ``reset`` takes the lights back."""

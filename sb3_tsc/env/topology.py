@@ -46,6 +46,9 @@ class TrafficLightSpec:
     """Longest yellow phase of the light's program (None: the program has none)."""
     program_all_red_s: float = 0.0
     """Longest run of all-red phases after a yellow in the program."""
+    program_stage_s: list[float] = field(default_factory=list)
+    """Time the light's program gives each stage per cycle: its green phases and the yellow and
+    all-red phases after them (their sum is the program's cycle)."""
     upstream: dict[str, list[tuple[str, float]]] = field(default_factory=dict)
     """Incoming lane -> lanes upstream of it that its detection zone reaches into, across
     unsignalised junctions, with the position from which they count (m from the lane's start)."""
@@ -156,6 +159,24 @@ def _stages(tls, program_id: str | None) -> list[str]:
     return stages
 
 
+def _stage_times(tls, program_id: str | None, stages: list[str]) -> list[float]:
+    """Seconds per cycle the program spends in each stage, counting the clearance after a
+    green phase to the stage it ends (clearance before the first green wraps to the last)."""
+    times = [0.0] * len(stages)
+    current: int | None = None
+    leading = 0.0
+    for phase in _program(tls, program_id).getPhases():
+        if phase.state in stages:
+            current = stages.index(phase.state)
+        if current is None:
+            leading += float(phase.duration)
+        else:
+            times[current] += float(phase.duration)
+    if current is not None:
+        times[current] += leading
+    return times
+
+
 def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
     """One light's stages, lanes, movements and position (neighbours are linked afterwards)."""
     stages = _stages(tls, program_id)
@@ -200,6 +221,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
         links=links,
         program_yellow_s=yellow_s,
         program_all_red_s=all_red_s,
+        program_stage_s=_stage_times(tls, program_id, stages),
     )
 
 

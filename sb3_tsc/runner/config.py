@@ -239,10 +239,12 @@ class EvalConfig:
     controller:
         ``max-pressure`` (thesis equations 5.1-5.3 on edges), ``max-pressure-lane`` (on lanes: the
         stronger benchmark where approaches have turn lanes), ``fixed-time``, ``random``, or the
-        network's own programs run by SUMO: ``sumo-static`` (as written) or ``sumo-actuated``;
+        network's own programs run by SUMO: ``sumo-static`` (as written), ``sumo-actuated`` or
+        ``sumo-delay`` (its phases under SUMO's actuated or delay-based logic);
         ignored when ``checkpoint`` is set.
     cycle_s:
-        Fixed-time cycle length.
+        Fixed-time cycle length; ``None``: each light's program cycle (the splits are always the
+        program's).
     checkpoint:
         A checkpoint folder: evaluate its learners greedily (see :meth:`for_checkpoint`).
     label:
@@ -254,7 +256,7 @@ class EvalConfig:
     env: EnvConfig = field(default_factory=EnvConfig)
     scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
     controller: str = "max-pressure"
-    cycle_s: float = 60.0
+    cycle_s: float | None = 60.0
     checkpoint: str | None = None
     label: str | None = None
     record_activations: bool = False
@@ -263,7 +265,7 @@ class EvalConfig:
         check_setting_types(self, "evaluation")
         if self.checkpoint is None and self.controller not in CONTROLLER_NAMES:
             raise ConfigError(f"unknown controller '{self.controller}'; choose one of {', '.join(CONTROLLER_NAMES)}")
-        if not self.cycle_s > 0:
+        if self.cycle_s is not None and not self.cycle_s > 0:
             raise ConfigError(f"cycle_s={self.cycle_s} is not positive; give a cycle length > 0 s")
         if self.checkpoint is not None:
             object.__setattr__(self, "checkpoint", str(self.checkpoint))

@@ -155,6 +155,8 @@ def evaluate(config: EvalConfig, out_dir: str | Path, progress: bool = True, ove
     out = prepare_out_dir(out_dir, overwrite)
     controller = make_controller(config)
     env = factory.env(scenario, config.env, work_dir=out / "sumo")
+    if hasattr(controller, "prepare"):
+        controller.prepare(env)
     run_config = {
         "controller": config.name,
         "controller_settings": {k: v for k, v in vars(controller).items() if not k.startswith("_") and k != "rng"},

@@ -23,14 +23,17 @@ class SumoInputs:
     extra_args: list[str] = field(default_factory=list)
 
     def command_args(self) -> list[str]:
+        additional = [str(p) for p in self.additional_files]
         if self.sumocfg is not None:
             args = ["-c", str(self.sumocfg)]
+            if additional:  # an -a on the command line replaces the configuration's own list
+                additional = [str(p) for p in _cfg_values(self.sumocfg, "additional-files")] + additional
         else:
             args = ["-n", str(self.net_file)]
             if self.route_files:
                 args += ["-r", ",".join(str(p) for p in self.route_files)]
-            if self.additional_files:
-                args += ["-a", ",".join(str(p) for p in self.additional_files)]
+        if additional:
+            args += ["-a", ",".join(additional)]
         return args + list(self.extra_args)
 
 
@@ -153,12 +156,17 @@ def sumocfg_times(cfg: str | Path) -> tuple[float, float | None]:
     return found.get("begin", 0.0), found.get("end")
 
 
-def _cfg_value(cfg: Path, key: str) -> Path | None:
+def _cfg_values(cfg: Path, key: str) -> list[Path]:
+    """The files a SUMO configuration lists under ``key``, relative paths resolved from its folder."""
     root = ET.parse(cfg).getroot()
     for elem in root.iter(key):
         value = elem.get("value")
         if value:
-            first = value.split(",")[0].strip()
-            path = Path(first)
-            return path if path.is_absolute() else (cfg.parent / path)
-    return None
+            paths = [Path(v.strip()) for v in value.split(",") if v.strip()]
+            return [p if p.is_absolute() else (cfg.parent / p) for p in paths]
+    return []
+
+
+def _cfg_value(cfg: Path, key: str) -> Path | None:
+    paths = _cfg_values(cfg, key)
+    return paths[0] if paths else None
