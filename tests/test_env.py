@@ -298,3 +298,26 @@ def test_yellow_and_all_red_come_from_each_lights_program(tmp_path, grid_net, em
     given = TrafficSignalEnv(FileScenario(net_file=net, route_files=[empty_routes]), EnvConfig(episode_s=200.0, warmup_s=0.0, clearance_from_program=False))
     assert set(given.clearance_s.values()) == {(3.0, 0.0)}
     given.close()
+
+
+@pytest.mark.parametrize(
+    "name", ["grid-max-pressure", "spider-max-pressure", "spider-random", "random-max-pressure", "random-random"]
+)
+def test_episodes_give_the_recorded_observations_rewards_and_metrics(name, tmp_path):
+    """Every observation, reward, network metric, edge queue and (where Max Pressure reads them)
+    turning share of the recorded episodes, to 1e-9: recorded with the per-lane reading of the
+    env before it read everything from one vehicle subscription (``tests/trajectory.py``)."""
+    import json
+    from importlib.metadata import version
+
+    from trajectory import DATA, record, same, scenarios
+
+    stored = np.load(DATA)
+    recorded_with = json.loads(str(stored["versions"]))
+    if recorded_with != {"eclipse-sumo": version("eclipse-sumo")}:
+        pytest.skip(f"the episodes were recorded with {recorded_with}")
+    scenario, config, controller = scenarios(tmp_path)[name]
+    now = record(scenario, config, controller, tmp_path / "run")
+    keys = ["obs", "reward", "metrics", "edges"] + (["turns"] if controller == "max-pressure" else [])
+    for key in keys:
+        assert same(stored[f"{name}/{key}"], now[key]), key

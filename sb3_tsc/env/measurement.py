@@ -1,19 +1,19 @@
-"""Reads what the sensors of every intersection see, once per control step, with few SUMO calls.
+"""Reads what the sensors of every intersection see, once per control step, with one subscription.
 
-One lane subscription covers every lane entering or leaving a traffic light (vehicle count,
-halting count, vehicle ids) and one context subscription returns every vehicle's accumulated
-waiting time and fuel rate. Results are refreshed by SUMO only when a ``simulationStep`` call
-returns, so their cost is paid once per control step, not once per simulated second.
+One context subscription returns every vehicle's lane, position, speed, accumulated waiting
+time and fuel rate; one pass over the vehicles sorts them into the sensed lanes' zones. SUMO
+refreshes subscription results only when a ``simulationStep`` call returns, so their cost is paid
+once per control step, not once per simulated second, and no per-vehicle or per-lane call is
+made.
 
-A lane is sensed within ``detection_range_m`` of its stop line. Lanes no longer than the range
-are read whole from the lane counters; only vehicles on longer lanes are located one by one.
-Where a lane's zone continues upstream across unsignalised junctions (``upstream``), the
-vehicles on those stretches count as the lane's. A vehicle is *halting* below 0.1 m/s (SUMO's
-threshold and the thesis's).
+A lane is sensed within ``detection_range_m`` of its stop line. Where a lane's zone continues
+upstream across unsignalised junctions (``upstream``), the vehicles on those stretches count as
+the lane's. A vehicle is *halting* below 0.1 m/s (SUMO's threshold and the thesis's).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,8 +21,8 @@ from traci import constants as tc
 
 HALTING_SPEED_MPS = 0.1
 
-_LANE_VARS = [tc.LAST_STEP_VEHICLE_NUMBER, tc.LAST_STEP_VEHICLE_HALTING_NUMBER, tc.LAST_STEP_VEHICLE_ID_LIST]
-_VEHICLE_VARS = [tc.VAR_ACCUMULATED_WAITING_TIME, tc.VAR_FUELCONSUMPTION]
+_VEHICLE_VARS = [tc.VAR_LANE_ID, tc.VAR_LANEPOSITION, tc.VAR_SPEED, tc.VAR_ACCUMULATED_WAITING_TIME, tc.VAR_FUELCONSUMPTION]
+_LANE, _POSITION, _SPEED, _WAIT, _FUEL = _VEHICLE_VARS
 
 
 @dataclass
@@ -36,7 +36,7 @@ class Snapshot:
     time_s: float
     lane_count: np.ndarray
     lane_halting: np.ndarray
-    lane_ids: list[tuple[str, ...]]
+    lane_ids: list[list[str]]
     accumulated_wait_s: dict[str, float]
     fuel_mg_s: float
     loaded: int
@@ -47,7 +47,7 @@ class Snapshot:
 
 
 class NetworkProbe:
-    """Subscribes to the sensed lanes and to every vehicle; returns a :class:`Snapshot`.
+    """Subscribes to every vehicle; returns a :class:`Snapshot` of the sensed lanes.
 
     Parameters
     ----------
@@ -64,65 +64,56 @@ class NetworkProbe:
 
     def __init__(self, lanes: list[str], lane_lengths_m: dict[str, float], detection_range_m: float, upstream: dict[str, list[tuple[str, float]]] | None = None) -> None:
         self.lanes = list(lanes)
-        self.upstream = [(self.lanes.index(lane), up, start) for lane, segs in (upstream or {}).items() for up, start in segs]
         self.index = {lane: k for k, lane in enumerate(self.lanes)}
         self.range_m = detection_range_m
-        # lanes longer than the range need per-vehicle positions; remember where their zone starts
-        self.zone_start_m = {
-            lane: lane_lengths_m[lane] - detection_range_m
-            for lane in self.lanes
-            if lane_lengths_m[lane] > detection_range_m
-        }
+        # any SUMO lane -> the zones it lies in: (sensed lane index, position from which it counts);
+        # a lane no longer than the range counts whole
+        zones: dict[str, list[tuple[int, float]]] = {}
+        for k, lane in enumerate(self.lanes):
+            start = lane_lengths_m[lane] - detection_range_m if lane_lengths_m[lane] > detection_range_m else -math.inf
+            zones.setdefault(lane, []).append((k, start))
+        for lane, segments in (upstream or {}).items():
+            for up, start in segments:
+                zones.setdefault(up, []).append((self.index[lane], start))
+        self.zones_of_lane = {lane: tuple(z) for lane, z in zones.items()}
         self.api = None
         self._anchor: str | None = None
 
     def attach(self, api) -> None:
         """Subscribe on a freshly started simulation."""
         self.api = api
-        for lane in dict.fromkeys([*self.lanes, *(up for _k, up, _s in self.upstream)]):
-            api.lane.subscribe(lane, _LANE_VARS)
         self._anchor = api.junction.getIDList()[0]
         # a context subscription with a radius larger than any network returns every vehicle
         api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, _VEHICLE_VARS)
 
     def read(self) -> Snapshot:
         api = self.api
-        lane_results = api.lane.getAllSubscriptionResults()
         n = len(self.lanes)
-        count = np.zeros(n, dtype=np.float64)
-        halting = np.zeros(n, dtype=np.float64)
-        ids: list[tuple[str, ...]] = [()] * n
-        for k, lane in enumerate(self.lanes):
-            r = lane_results.get(lane)
-            if r is None:
-                continue
-            vehicles = r[tc.LAST_STEP_VEHICLE_ID_LIST]
-            start = self.zone_start_m.get(lane)
-            if start is None:
-                count[k] = r[tc.LAST_STEP_VEHICLE_NUMBER]
-                halting[k] = r[tc.LAST_STEP_VEHICLE_HALTING_NUMBER]
-                ids[k] = tuple(vehicles)
-            else:
-                inside = [v for v in vehicles if api.vehicle.getLanePosition(v) >= start]
-                count[k] = len(inside)
-                halting[k] = sum(1 for v in inside if api.vehicle.getSpeed(v) < HALTING_SPEED_MPS)
-                ids[k] = tuple(inside)
-        for k, up, start in self.upstream:
-            r = lane_results.get(up)
-            if r is None:
-                continue
-            inside = [v for v in r[tc.LAST_STEP_VEHICLE_ID_LIST] if api.vehicle.getLanePosition(v) >= start]
-            count[k] += len(inside)
-            halting[k] += sum(1 for v in inside if api.vehicle.getSpeed(v) < HALTING_SPEED_MPS)
-            ids[k] = ids[k] + tuple(inside)
+        count = [0] * n
+        halting = [0] * n
+        ids: list[list[str]] = [[] for _ in range(n)]
+        acc: dict[str, float] = {}
+        fuel = 0.0
+        zones_of_lane = self.zones_of_lane
         vehicles = api.junction.getContextSubscriptionResults(self._anchor) or {}
-        acc = {v: d[tc.VAR_ACCUMULATED_WAITING_TIME] for v, d in vehicles.items()}
-        fuel = float(sum(d[tc.VAR_FUELCONSUMPTION] for d in vehicles.values()))
+        for v, d in vehicles.items():
+            acc[v] = d[_WAIT]
+            fuel += d[_FUEL]
+            zones = zones_of_lane.get(d[_LANE])
+            if zones is None:
+                continue
+            position = d[_POSITION]
+            halts = d[_SPEED] < HALTING_SPEED_MPS
+            for k, start in zones:
+                if position >= start:
+                    count[k] += 1
+                    halting[k] += halts
+                    ids[k].append(v)
         stat = api.simulation.getParameter
         return Snapshot(
             time_s=api.simulation.getTime(),
-            lane_count=count,
-            lane_halting=halting,
+            lane_count=np.array(count, dtype=np.float64),
+            lane_halting=np.array(halting, dtype=np.float64),
             lane_ids=ids,
             accumulated_wait_s=acc,
             fuel_mg_s=fuel,
