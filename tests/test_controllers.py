@@ -31,6 +31,9 @@ class FakeEnv:
     def turn_proportions(self, edge):
         return self._shares.get(edge, {})
 
+    def count_turns(self):
+        pass
+
 
 @pytest.fixture(scope="module")
 def lights(grid_net):

@@ -175,12 +175,12 @@ def test_scheme_observation_sizes():
 def test_bad_actions_and_finished_episode(grid_net, empty_routes):
     env = empty_env(grid_net, empty_routes, episode_s=10.0)
     env.reset(seed=0)
-    for bad in (2, -1, "a", [0, 1]):
+    for bad in (2, -1, "a", [0, 1], 1.5, 1.0, "1", True, np.array([0.0]), np.array([[0, 1]])):
         with pytest.raises(ConfigError, match="outside its action space"):
             env.step({"X11": bad})
+    env.step({**hold(env), "X11": np.int64(1), "X12": np.array([1]), "X13": np.array(0)})  # what SB3 and samplers give
     with pytest.raises(ConfigError, match="unknown agent"):
         env.step({"Y99": 0})
-    env.step(hold(env))
     env.step(hold(env))
     assert env.agents == []
     with pytest.raises(EpisodeError, match="call reset"):

@@ -43,6 +43,7 @@ class MaxPressure:
         self._stage_movements: dict[str, list[list[tuple[str, str]]]] = {}
 
     def reset(self, env: Any) -> None:
+        env.count_turns()  # the turning proportions of equation 5.1
         self._stage_movements = {
             agent: [spec.stage_movements(k) for k in range(spec.n_stages)] for agent, spec in env.lights.items()
         }
@@ -84,6 +85,7 @@ class MaxPressure:
         return choose_stage(pressures, current, must_switch)
 
     def act(self, env: Any) -> dict[str, int]:
+        env.count_turns()  # idempotent; keeps the count going when reset was skipped
         requests = {}
         downstream: dict[str, float] = {}
         for agent, timer in env.timers.items():

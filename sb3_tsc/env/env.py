@@ -108,6 +108,7 @@ class TrafficSignalEnv(ParallelEnv):
         # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
         self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
+        self._n_stages = {a: s.n_stages for a, s in self.lights.items()}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
         self._transitions = {
@@ -155,6 +156,31 @@ class TrafficSignalEnv(ParallelEnv):
         self.zones = ZoneWaiting(self._agent_lane_idx)
         lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
         self.turns = TurnCounter(lanes, lane_edge, {m for s in self.lights.values() for m in s.movements})
+        self._count_turns = False
+        # sums over lanes as one matrix product per reading (0/1 weights on integer counts: exact)
+        agents = list(self.lights)
+        self._agent_sum = np.zeros((len(agents), len(lanes)))
+        for row, a in enumerate(agents):
+            self._agent_sum[row, self._agent_lane_idx[a]] = 1.0
+        self._edge_names = list(self._edge_lane_idx)
+        self._edge_sum = np.zeros((len(self._edge_names), len(lanes)))
+        for row, e in enumerate(self._edge_names):
+            self._edge_sum[row, self._edge_lane_idx[e]] = 1.0
+        self._metric_keys = [(f"{a}_delay_s", f"{a}_queue_veh") for a in agents]
+        # every agent's observation is a slice of one vector: [occupancy, queue, stage one-hot, elapsed]
+        bounds, occupancy_at, lane_of = [], [], []
+        offset = 0
+        for a in agents:
+            n_lanes, n_stages = len(self._agent_lane_idx[a]), self.lights[a].n_stages
+            occupancy_at.append(np.arange(offset, offset + n_lanes))
+            lane_of.append(self._agent_lane_idx[a])
+            bounds.append((offset, offset + 2 * n_lanes + n_stages + 1, n_lanes))
+            offset += 2 * n_lanes + n_stages + 1
+        self._obs_bounds = dict(zip(agents, bounds))
+        self._obs_size = offset
+        self._obs_occupancy_at = np.concatenate(occupancy_at)
+        self._obs_queue_at = np.concatenate([o + n for o, (_s, _e, n) in zip(occupancy_at, bounds)])
+        self._obs_lanes = np.concatenate(lane_of)
 
     def _light_clearance(self, spec: TrafficLightSpec) -> tuple[float, float]:
         timing = self.config.timing
@@ -213,6 +239,7 @@ class TrafficSignalEnv(ParallelEnv):
         for a, s in self.lights.items():
             api.trafficlight.setRedYellowGreenState(a, s.stages[0])
         self.turns.reset()
+        self._count_turns = False
         self.zones.reset()
         self._finished = False
         self._released = False
@@ -223,7 +250,8 @@ class TrafficSignalEnv(ParallelEnv):
         while self.elapsed_s + 1e-9 < self.config.warmup_s:
             self._advance(self.warmup_controller.act(self))
             self._read()
-        obs = {a: self._observe(a) for a in self.agents}
+        self._count_turns = False  # until a controller asks for them (count_turns)
+        obs = self._observe_all()
         infos = {a: self._info(a, 0.0) for a in self.agents}
         return obs, infos
 
@@ -236,7 +264,7 @@ class TrafficSignalEnv(ParallelEnv):
         previous = dict(self.zones.wait_s)
         self._read()
         rewards = {a: float(previous[a] - self.zones.wait_s[a]) for a in self.agents}
-        obs = {a: self._observe(a) for a in self.agents}
+        obs = self._observe_all()
         infos = {a: self._info(a, rewards[a]) for a in self.agents}
         for a, info in infos.items():
             info["had_choice"] = had_choice[a]
@@ -299,15 +327,19 @@ class TrafficSignalEnv(ParallelEnv):
     def _check_actions(self, actions: dict[str, Any]) -> dict[str, int]:
         requests: dict[str, int] = {}
         for agent, action in actions.items():
-            space = self.action_space(agent)
-            try:
-                value = int(np.asarray(action).item())
-            except (TypeError, ValueError):
+            n = self._n_stages.get(agent)
+            if n is None:
+                self._spec(agent)  # the one-line error naming the agents
+            if type(action) is int or isinstance(action, np.integer):
+                value = int(action)
+            elif isinstance(action, np.ndarray) and action.size == 1 and np.issubdtype(action.dtype, np.integer):
+                value = int(action.item())
+            else:
                 value = None
-            if value is None or not space.contains(value) or np.asarray(action).size != 1:
+            if value is None or not 0 <= value < n:
                 raise ConfigError(
-                    f"action {action!r} for agent '{agent}' is outside its action space {space}; "
-                    f"give a stage index 0..{space.n - 1}"
+                    f"action {action!r} for agent '{agent}' is outside its action space {self.action_space(agent)}; "
+                    f"give an integer stage index 0..{n - 1}"
                 )
             requests[agent] = value
         return requests
@@ -347,10 +379,17 @@ class TrafficSignalEnv(ParallelEnv):
     def _read(self) -> None:
         snap = self.probe.read()
         self.snapshot = snap
-        metrics, total_queue = self.zones.update(snap.lane_ids, snap.lane_halting, snap.accumulated_wait_s)
+        delays = self.zones.update(snap.lane_ids, snap.accumulated_wait_s)
+        agent_queues = (self._agent_sum @ snap.lane_halting).tolist()
+        total_queue = float(sum(agent_queues))
+        metrics: dict[str, float] = {}
+        for (delay_key, queue_key), delay, queue in zip(self._metric_keys, delays.values(), agent_queues):
+            metrics[delay_key] = delay
+            metrics[queue_key] = queue
         # edge queues and measured turning movements (for Max Pressure)
-        self.edge_queues = {e: float(snap.lane_halting[ix].sum()) for e, ix in self._edge_lane_idx.items()}
-        self.turns.update(snap.lane_ids, snap.accumulated_wait_s)
+        self.edge_queues = dict(zip(self._edge_names, (self._edge_sum @ snap.lane_halting).tolist()))
+        if self._count_turns:
+            self.turns.update(snap.lane_ids, snap.accumulated_wait_s)
         acc = snap.accumulated_wait_s
         n_net = len(acc)
         arrived = snap.inserted - snap.running
@@ -374,22 +413,31 @@ class TrafficSignalEnv(ParallelEnv):
         network.update(metrics)
         self.step_metrics = network
 
+    def count_turns(self) -> None:
+        """Count turning movements from now until the episode ends (Max Pressure reads them). The
+        warm-up counts them when its controller asks; afterwards, counting stops until asked."""
+        self._count_turns = True
+
     def turn_proportions(self, edge: str) -> dict[str, float]:
         """Measured share of vehicles leaving ``edge`` towards each downstream edge (this step)."""
         return self.turns.shares.get(edge, {})
 
-    def _observe(self, agent: str) -> np.ndarray:
+    def _observe_all(self) -> dict[str, np.ndarray]:
+        """Every agent's observation: lane occupancy and queue (vehicles times footprint over the
+        range, at most 1), stage one-hot, time in stage over the maximum green (at most 1)."""
         snap = self.snapshot
-        spec = self.lights[agent]
-        timer = self.timers[agent]
-        idx = self._agent_lane_idx[agent]
         scale = self.config.vehicle_footprint_m / self.config.detection_range_m
-        occupancy = np.minimum(1.0, snap.lane_count[idx] * scale)
-        queue = np.minimum(1.0, snap.lane_halting[idx] * scale)
-        onehot = np.zeros(spec.n_stages)
-        onehot[timer.stage] = 1.0
-        elapsed = min(timer.elapsed_s, self.config.timing.max_green_s) / self.config.timing.max_green_s
-        return np.concatenate([occupancy, queue, onehot, [elapsed]]).astype(np.float32)
+        max_green_s = self.config.timing.max_green_s
+        flat = np.zeros(self._obs_size)
+        flat[self._obs_occupancy_at] = np.minimum(1.0, snap.lane_count[self._obs_lanes] * scale)
+        flat[self._obs_queue_at] = np.minimum(1.0, snap.lane_halting[self._obs_lanes] * scale)
+        bounds = self._obs_bounds
+        for agent, timer in self.timers.items():
+            start, end, n_lanes = bounds[agent]
+            flat[start + 2 * n_lanes + timer.stage] = 1.0
+            flat[end - 1] = min(timer.elapsed_s, max_green_s) / max_green_s
+        flat32 = flat.astype(np.float32)
+        return {a: flat32[bounds[a][0] : bounds[a][1]].copy() for a in self.agents}
 
     def _info(self, agent: str, reward: float) -> dict[str, Any]:
         timer = self.timers[agent]

@@ -31,16 +31,17 @@ class TurnCounter:
         self.movements_from: dict[str, list[str]] = {}
         for l, m in sorted(self.movements):
             self.movements_from.setdefault(l, []).append(m)
-        self.shares: dict[str, dict[str, float]] = {}
+        self._shares: dict[str, dict[str, float]] | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget every vehicle; every movement back to the prior count of 1."""
         self.counts = {m: 1.0 for m in self.movements}
         self.last_edge: dict[str, str] = {}
+        self._shares = None
 
     def update(self, lane_ids: list[Any], in_network: Any) -> None:
-        """Count the moves since the last reading and refresh the shares.
+        """Count the moves since the last reading.
 
         ``lane_ids[k]`` holds the vehicles on lane k; ``in_network`` answers ``v in`` for every
         vehicle still in the simulation.
@@ -60,8 +61,16 @@ class TurnCounter:
             if v not in current and v in in_network:
                 current[v] = edge
         self.last_edge = current
-        shares: dict[str, dict[str, float]] = {}
-        for edge, outs in self.movements_from.items():
-            total = sum(counts[(edge, m)] for m in outs)
-            shares[edge] = {m: counts[(edge, m)] / total for m in outs}
-        self.shares = shares
+        self._shares = None
+
+    @property
+    def shares(self) -> dict[str, dict[str, float]]:
+        """Edge -> share of its counted vehicles towards each downstream edge (computed when read)."""
+        if self._shares is None:
+            counts = self.counts
+            shares: dict[str, dict[str, float]] = {}
+            for edge, outs in self.movements_from.items():
+                total = sum(counts[(edge, m)] for m in outs)
+                shares[edge] = {m: counts[(edge, m)] / total for m in outs}
+            self._shares = shares
+        return self._shares

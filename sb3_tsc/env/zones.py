@@ -7,13 +7,14 @@ with it; one that moves into another agent's zone starts from zero there.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 
 class ZoneWaiting:
-    """``W_t`` of every agent, and the per-intersection delay and queue, one reading at a time.
+    """``W_t`` of every agent and the per-intersection delay, one reading at a time.
 
     Parameters
     ----------
@@ -23,6 +24,7 @@ class ZoneWaiting:
 
     def __init__(self, agent_lanes: dict[str, np.ndarray]) -> None:
         self.agent_lanes = agent_lanes
+        self._lanes = [(agent, [int(k) for k in idx]) for agent, idx in agent_lanes.items()]
         self.reset()
 
     def reset(self) -> None:
@@ -30,27 +32,27 @@ class ZoneWaiting:
         self.entry: dict[str, tuple[str, float]] = {}  # vehicle -> (agent, its waiting on entering the zone)
         self.wait_s: dict[str, float] = {a: 0.0 for a in self.agent_lanes}
 
-    def update(self, lane_ids: list[Any], lane_halting: np.ndarray, accumulated_wait_s: dict[str, float]) -> tuple[dict[str, float], float]:
-        """Read the zones; return ``<agent>_delay_s`` / ``<agent>_queue_veh`` and the total queue."""
+    def update(self, lane_ids: list[Any], accumulated_wait_s: dict[str, float]) -> dict[str, float]:
+        """Read the zones; return each agent's mean accumulated waiting of the vehicles inside its
+        zone (``<agent>_delay_s``, NaN for an empty zone)."""
         entry: dict[str, tuple[str, float]] = {}
-        old_entry = self.entry
-        metrics: dict[str, float] = {}
-        total_queue = 0.0
-        for agent, idx in self.agent_lanes.items():
+        old_entry = self.entry.get
+        waiting = accumulated_wait_s.get
+        delays: dict[str, float] = {}
+        for agent, idx in self._lanes:
             zone_wait = 0.0
-            delays = []
+            total = 0.0
+            n = 0
             for k in idx:
                 for v in lane_ids[k]:
-                    w = accumulated_wait_s.get(v, 0.0)
-                    seen = old_entry.get(v)
+                    w = waiting(v, 0.0)
+                    seen = old_entry(v)
                     base = seen[1] if seen is not None and seen[0] == agent else w
                     entry[v] = (agent, base)
                     zone_wait += w - base
-                    delays.append(w)
+                    total += w
+                    n += 1
             self.wait_s[agent] = zone_wait
-            queue = float(lane_halting[idx].sum())
-            total_queue += queue
-            metrics[f"{agent}_delay_s"] = float(np.mean(delays)) if delays else float("nan")
-            metrics[f"{agent}_queue_veh"] = queue
+            delays[agent] = total / n if n else math.nan
         self.entry = entry
-        return metrics, total_queue
+        return delays
