@@ -1,32 +1,40 @@
-"""Where the wall time goes, how it grows with the network, and what parallel processes buy.
+"""Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy.
 
-(One script of about 430 lines on purpose: each section's measurements sit beside the table it
-prints, and each measurement is a module-level function so a spawned process can run it.)
+(One script on purpose: each section's measurements sit beside the table it prints, and each
+measurement is a module-level function so a spawned process can run it.)
 
-    python experiments/bench.py [--seconds 3600] [--skip SECTION ...]
+    python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
 
-One invocation prints four sections (each measurement in its own fresh process, so its peak
+One invocation prints five sections (each measurement in its own fresh process, so its peak
 memory is its own):
 
-modes     For the built-in 4 x 4 grid on the literal test demand (a heavy load: SUMO's share of the
-          wall time is measured where it is largest) and for SUMO's radial "spider" network
-          (19 signals of 2 to 6 stages, random trips): simulated seconds per wall second, share
-          of wall time inside SUMO's own ``simulationStep`` and peak RSS of
-            SUMO alone (the network's fixed-time programs, nothing but ``simulationStep``),
-            the env under Max Pressure, the env with random actions,
-            one episode of S2R2L training with the thesis configuration, and
-            greedy evaluation of the learners that training produced.
-          Targets: env under Max Pressure >= 87 %, training >= 75 %, evaluation >= 85 %.
+modes     On five networks whose inputs are made at benchmark time (the thesis grid on its test
+          demand; a light two-way grid with turn lanes and a random network from ``netgenerate``
+          with ``randomTrips.py`` trips; SUMO's spider network; with ``--peer``, the RESCO 4 x 4
+          grid that ships with sumo-rl), all under 5 s decisions, 3 s yellow, 10/60 s min/max
+          green and no warm-up: simulated seconds per wall second, share of wall time inside
+          SUMO's own ``simulationStep``, Python cost per agent decision and peak RSS of
+            SUMO alone (the network's programs, nothing but ``simulationStep``),
+            the env under Max Pressure and with random actions, each beside its replay: bare SUMO
+              (no subscriptions, no outputs) replaying the run's recorded steps and signal states,
+              the true limit (target: env at most 1.25x the replay, Python < 25 us per decision),
+            with ``--peer sumo-rl``, sumo-rl 1.4.5's ``SumoEnvironment`` (gym dict interface,
+              libsumo, SUMO_HOME set for it alone) with random actions under the same rules
+              (target: this env at least 1.2x its speed),
+            one episode of S2R2L training with the thesis configuration (target >= 85 % in
+              SUMO's step), and greedy evaluation of the learners it produced (>= 90 %).
 scaling   Square grids of 2 x 2 to 12 x 12 under Max Pressure at the same demand per entrance
           as the 4 x 4 test schedule: cost per simulated second and per agent, peak RSS.
 memory    Peak RSS of a 16-agent S2R2L training episode whose 16 replay buffers are full
           (1e5 transitions each, thesis size); target < 2 GB.
 parallel  A sweep of independent runs with 1 and 2 local worker processes (target >= 1.8x),
           and S2R2L training with K = 1 and K = 2 simulation workers.
+cluster   A real Ray cluster on this machine (``ray start --head`` on 127.0.0.1 and a second node
+          joined with ``ray start --address``, one CPU each): the sweep sent to it with
+          ``--address`` against one local worker; both nodes are stopped at the end.
 
-Every episode is timed whole, the 300 s Max Pressure warm-up included, except SUMO's loading
-of the network and routes at the start (a one-off per episode, not a per-step cost). Quote
-the ratios of one run: this machine is noisy.
+Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
+one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.
 """
 
 from __future__ import annotations
@@ -41,21 +49,42 @@ from pathlib import Path
 from typing import Any
 
 CONFIGS = Path(__file__).resolve().parent / "configs"
-SECTIONS = ("modes", "scaling", "memory", "parallel")
+SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster")
 
 
 # -- timing SUMO's step ----------------------------------------------------------------------------
 
 
-class TimedApi:
-    """Forwards to the SUMO API and adds up the wall time of ``simulationStep`` calls."""
+class RecordingTrafficLights:
+    """Forwards to SUMO's ``trafficlight`` domain and logs every signal state set."""
 
-    def __init__(self, api, start_s: float = 0.0) -> None:
+    def __init__(self, domain, ops: list | None) -> None:
+        self._domain = domain
+        self._ops = ops
+
+    def setRedYellowGreenState(self, tls_id, state):
+        if self._ops is not None:
+            self._ops.append(("set", tls_id, state))
+        return self._domain.setRedYellowGreenState(tls_id, state)
+
+    def __getattr__(self, name):
+        return getattr(self._domain, name)
+
+
+class TimedApi:
+    """Forwards to the SUMO API, adds up the wall time of ``simulationStep`` calls and (when
+    ``ops`` is a list) logs the steps and signal states, for a replay in bare SUMO."""
+
+    def __init__(self, api, start_s: float = 0.0, ops: list | None = None) -> None:
         self._api = api
         self.step_s = 0.0
         self.start_s = start_s  # loading the network and routes
+        self.ops = ops
+        self.trafficlight = RecordingTrafficLights(api.trafficlight, ops)
 
     def simulationStep(self, *args):
+        if self.ops is not None:
+            self.ops.append(("step", *args))
         t = time.perf_counter()
         result = self._api.simulationStep(*args)
         self.step_s += time.perf_counter() - t
@@ -65,8 +94,9 @@ class TimedApi:
         return getattr(self._api, name)
 
 
-def time_sumo_steps() -> list[TimedApi]:
-    """From now on, every simulation this process starts has its ``simulationStep`` timed."""
+def time_sumo_steps(record: bool = False) -> list[TimedApi]:
+    """From now on, every simulation this process starts has its ``simulationStep`` timed (and,
+    with ``record``, its steps and signal states logged in ``TimedApi.ops``)."""
     from sb3_tsc.env.simulation import Simulation
 
     timers: list[TimedApi] = []
@@ -75,7 +105,8 @@ def time_sumo_steps() -> list[TimedApi]:
     def timed_start(self, args):
         t = time.perf_counter()
         api = original(self, args)
-        self.api = TimedApi(api, time.perf_counter() - t)
+        self.api = TimedApi(api, time.perf_counter() - t, [] if record else None)
+        self.api.command_args = list(args)
         timers.append(self.api)
         return self.api
 
@@ -98,19 +129,61 @@ def in_child(fn, *args) -> Any:
 
 # -- networks --------------------------------------------------------------------------------------
 
+# the side-by-side timing rules: 5 s decisions, 3 s yellow, 10/60 s min/max green, no warm-up
+SIDE_BY_SIDE = {"timing": {"control_step_s": 5.0, "yellow_s": 3.0, "all_red_s": 0.0, "min_green_s": 10.0, "max_green_s": 60.0}, "warmup_s": 0.0, "clearance_from_program": False}
+TURN_LANE_GRID = ["--grid", "--grid.number", "4", "--grid.length", "200", "--default.lanenumber", "2", "--turn-lanes", "1", "--turn-lanes.length", "60", "--tls.guess", "true"]
+RANDOM_NET = ["--rand", "--rand.iterations", "80", "--rand.min-distance", "150", "--default.lanenumber", "2", "--tls.guess", "true", "--seed", "3"]
 
-def scenario_of(network: dict[str, Any], demand: str = "test-literal"):
+
+def benchmark_networks(folder: Path, seconds: float, seed: int, peer: bool) -> dict[str, dict[str, Any]]:
+    """The benchmark's networks, their inputs written into ``folder`` now (SUMO's own tools):
+    name -> ``{"net", "routes", "sumo_args"}``."""
+    from sb3_tsc.runner import ScenarioConfig
+    from sb3_tsc.scenario.generated import generate_network, random_trips
+    from sb3_tsc.scenario.spider import SpiderSpec, build_spider
+
+    grid = ScenarioConfig(demand="test").build().materialise(folder / "grid", seconds)
+    networks = {"thesis grid 4x4, test demand": {"net": str(grid.net_file), "routes": str(grid.route_files[0]), "sumo_args": list(grid.extra_args)}}
+    for name, options, period_s in (("two-way grid, turn lanes", TURN_LANE_GRID, 2.5), ("random network", RANDOM_NET, 2.0)):
+        net = generate_network(folder / name.split()[0] / "net.net.xml", options)
+        trips = random_trips(net, net.parent / "trips.rou.xml", seconds, period_s, seed=seed)
+        networks[f"{name}, {3600 / period_s:.0f} trips/h"] = {"net": str(net), "routes": str(trips), "sumo_args": []}
+    spec = SpiderSpec()
+    net, routes = build_spider(folder / "spider", spec, end_s=seconds)
+    networks[f"spider {spec.arms}x{spec.circles}, trips"] = {"net": str(net), "routes": str(routes), "sumo_args": []}
+    if peer:
+        resco = peer_package() / "nets" / "RESCO" / "grid4x4"
+        networks["RESCO grid4x4 (sumo-rl's)"] = {"net": str(resco / "grid4x4.net.xml"), "routes": str(resco / "grid4x4_1.rou.xml"), "sumo_args": []}
+    return networks
+
+
+def peer_package() -> Path:
+    """The installed sumo-rl package folder (found without importing it: it needs SUMO_HOME)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("sumo_rl")
+    if spec is None or spec.origin is None:
+        raise SystemExit("--peer sumo-rl needs the peer installed: pip install -e '.[peer]' (sumo-rl 1.4.5)")
+    return Path(spec.origin).parent
+
+
+def scenario_of(network: dict[str, Any]):
     from sb3_tsc.runner import ScenarioConfig
 
-    if network["kind"] == "grid":
-        return ScenarioConfig(rows=network["n"], cols=network["n"], demand=demand)
     return ScenarioConfig(net=network["net"], routes=(network["routes"],))
 
 
-def thesis_config(seconds: float, seed: int):
+def env_config(network: dict[str, Any], seconds: float, seed: int):
+    from sb3_tsc.env import EnvConfig
+
+    return EnvConfig.from_dict({**SIDE_BY_SIDE, "episode_s": seconds, "seed": seed, "sumo_args": network["sumo_args"]})
+
+
+def thesis_config(seconds: float, seed: int, network: dict[str, Any] | None = None):
     from sb3_tsc.runner.config import load_config
 
-    return load_config(CONFIGS / "thesis.toml").with_overrides(scheme="s2r2l", episodes=1, seed=seed, env={"episode_s": seconds})
+    env = {"episode_s": seconds} if network is None else {"episode_s": seconds, "sumo_args": network["sumo_args"]}
+    return load_config(CONFIGS / "thesis.toml").with_overrides(scheme="s2r2l", episodes=1, seed=seed, env=env)
 
 
 # -- one measurement per process -------------------------------------------------------------------
@@ -120,11 +193,10 @@ def run_sumo_alone(network: dict[str, Any], seconds: float, seed: int, work_dir:
     """SUMO with the network's own programs, nothing but ``simulationStep``: (wall s, steps)."""
     import numpy as np
 
-    from sb3_tsc.env import EnvConfig
     from sb3_tsc.env.simulation import Simulation
     from sb3_tsc.runner import make_env
 
-    config = EnvConfig(episode_s=seconds, seed=seed)
+    config = env_config(network, seconds, seed)
     env = make_env(scenario_of(network), config, work_dir=work_dir / "sumo-alone", tripinfo=False)
     sim = Simulation("libsumo")
     sumo_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))  # the seed env.reset(seed) gives SUMO
@@ -142,18 +214,22 @@ def run_sumo_alone(network: dict[str, Any], seconds: float, seed: int, work_dir:
 
 def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
     """One env episode under Max Pressure or random actions: (wall s, control steps)."""
+    import numpy as np
+
     from sb3_tsc.controllers import MaxPressure
-    from sb3_tsc.env import EnvConfig
     from sb3_tsc.runner import make_env
 
-    env = make_env(scenario_of(network), EnvConfig(episode_s=seconds, seed=seed), work_dir=work_dir / mode, tripinfo=False)
+    env = make_env(scenario_of(network), env_config(network, seconds, seed), work_dir=work_dir / mode, tripinfo=False)
     mp_controller = MaxPressure()
+    rng = np.random.default_rng(seed)
+    stages = {a: s.n_stages for a, s in env.lights.items()}
     t0 = time.perf_counter()
     env.reset(seed=seed)
+    mp_controller.reset(env)
     steps = 0
     while env.agents:
         if mode == "random":
-            actions = {a: int(env.action_space(a).sample()) for a in env.agents}
+            actions = {a: int(rng.integers(stages[a])) for a in env.agents}
         else:
             actions = mp_controller.act(env)
         env.step(actions)
@@ -163,14 +239,76 @@ def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_
     return wall, steps
 
 
+def run_replay(ops: list, command_args: list[str]) -> float:
+    """Bare SUMO (no subscriptions, no outputs) replaying an env run's steps and signal states: wall s."""
+    from sb3_tsc.env.simulation import Simulation
+
+    sim = Simulation("libsumo")
+    api = sim.start(command_args)
+    t0 = time.perf_counter()
+    step, set_state = api.simulationStep, api.trafficlight.setRedYellowGreenState
+    for op in ops:
+        if op[0] == "step":
+            step(*op[1:])
+        else:
+            set_state(op[1], op[2])
+    wall = time.perf_counter() - t0
+    sim.close()
+    return wall
+
+
+def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, float]:
+    """sumo-rl's ``SumoEnvironment`` (its gym dict interface, libsumo) with random actions under the
+    same timing rules: wall s, SUMO step s, control steps, agents."""
+    import os
+
+    import numpy as np
+
+    # sumo-rl reads SUMO_HOME at import; this process is the peer's alone
+    import sumo
+
+    os.environ["SUMO_HOME"] = sumo.SUMO_HOME
+    os.environ["LIBSUMO_AS_TRACI"] = "1"  # traci is then libsumo's functions (imported before libsumo itself)
+    import traci
+    from sumo_rl import SumoEnvironment
+
+    extra = " ".join(network["sumo_args"]) or None
+    env = SumoEnvironment(
+        net_file=network["net"], route_file=network["routes"], num_seconds=int(seconds), delta_time=5, yellow_time=3,
+        min_green=10, max_green=60, sumo_seed=seed, sumo_warnings=False, additional_sumo_cmd=extra,
+    )  # fmt: skip
+    spent = [0.0]
+    original = traci.simulationStep
+
+    def timed_step(*args):
+        t = time.perf_counter()
+        result = original(*args)
+        spent[0] += time.perf_counter() - t
+        return result
+
+    env.reset()  # starts SUMO: loading is not timed, as for this env
+    traci.simulationStep = timed_step  # what sumo-rl calls (its self.sumo is the traci module)
+    rng = np.random.default_rng(seed)
+    agents = list(env.ts_ids)
+    t0 = time.perf_counter()
+    steps, done = 0, False
+    while not done:
+        _obs, _rewards, dones, _info = env.step({ts: int(rng.integers(env.action_spaces(ts).n)) for ts in agents})
+        done = dones["__all__"]
+        steps += 1
+    wall = time.perf_counter() - t0
+    traci.simulationStep = original
+    env.close()
+    return {"wall_s": wall, "step_s": spent[0], "control_steps": steps, "agents": len(agents), "rss_mb": peak_rss_mb()}
+
+
 def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
     """One S2R2L training episode, thesis config: (wall s, control steps)."""
     from sb3_tsc.runner import train
 
-    config = thesis_config(seconds, seed)
-    scenario = scenario_of(network, "train-literal") if network["kind"] == "grid" else scenario_of(network)
+    config = thesis_config(seconds, seed, network)
     t0 = time.perf_counter()
-    train(config, work_dir / "training", progress=False, echo=False, scenario=scenario)
+    train(config, work_dir / "training", progress=False, echo=False, scenario=scenario_of(network))
     return time.perf_counter() - t0, config.control_steps_per_episode
 
 
@@ -184,8 +322,11 @@ def run_evaluation(network: dict[str, Any], seconds: float, seed: int, work_dir:
     return time.perf_counter() - t0, summary["control_steps"]
 
 
-def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> dict[str, float]:
-    """Child process: one mode on one network; wall time, SUMO step time, peak RSS."""
+def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> dict[str, Any]:
+    """Child process: one mode on one network; wall time, SUMO step time, peak RSS (and, for the
+    env modes, the run's steps and signal states for the replay)."""
+    if mode == "sumo-rl":
+        return run_peer(network, seconds, seed)
     if mode in ("training", "evaluation"):
         import torch
 
@@ -196,7 +337,7 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         import sb3_tsc.runner.checkpoint  # noqa: F401
         import sb3_tsc.runner.evaluation  # noqa: F401
         import sb3_tsc.runner.training  # noqa: F401
-    timers = time_sumo_steps()
+    timers = time_sumo_steps(record=mode in ("max-pressure", "random"))
     work_dir = Path(work)
     if mode == "sumo":
         wall, steps = run_sumo_alone(network, seconds, seed, work_dir)
@@ -208,30 +349,66 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         wall, steps = run_evaluation(network, seconds, seed, work_dir)
     else:
         raise ValueError(mode)
+    from sb3_tsc.env.topology import read_traffic_lights
+
     start_s = sum(t.start_s for t in timers)
-    return {"wall_s": wall - start_s, "step_s": sum(t.step_s for t in timers), "control_steps": steps, "rss_mb": peak_rss_mb()}
+    result = {"wall_s": wall - start_s, "step_s": sum(t.step_s for t in timers), "control_steps": steps, "rss_mb": peak_rss_mb()}
+    result["agents"] = len(read_traffic_lights(network["net"]))
+    if mode in ("max-pressure", "random"):
+        result["replay"] = (timers[0].ops, timers[0].command_args)
+    return result
+
+
+def replay_in_child(ops: list, command_args: list[str]) -> dict[str, float]:
+    return {"wall_s": run_replay(ops, command_args), "rss_mb": peak_rss_mb()}
 
 
 MODES = [
-    ("sumo", "SUMO alone (fixed-time programs)", None),
-    ("max-pressure", "env, Max Pressure", 87.0),
-    ("random", "env, random actions", None),
-    ("training", "S2R2L training, thesis config", 75.0),
-    ("evaluation", "greedy evaluation, all learners", 85.0),
+    ("sumo", "SUMO alone (the net's programs)", None),
+    ("max-pressure", "env, Max Pressure", "env"),
+    ("random", "env, random actions", "env"),
+    ("sumo-rl", "sumo-rl 1.4.5, random actions", "peer"),
+    ("training", "S2R2L training, thesis config", 85.0),
+    ("evaluation", "greedy evaluation, all learners", 90.0),
 ]
+REPLAY_LIMIT = 1.25  # env wall time over the replay's, at most
+PYTHON_US_PER_DECISION = 25.0
+PEER_SPEEDUP = 1.2  # the peer's wall time over this env's (random actions), at least
 
 
-def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int) -> None:
-    print(f"\n== modes: {seconds:g} s episodes (warm-up included), seed {seed}")
-    print(f"{'network':<22}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'peak RSS':>10}  target")
+def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:
+    print(f"\n== modes: {seconds:g} s episodes, seed {seed}; 5 s decisions, 3 s yellow, 10/60 s min/max green")
+    print("   Python per decision: wall time outside SUMO's step per agent and control step. x replay: wall time over")
+    print("   bare SUMO replaying the same run's steps and signal states (no subscriptions, no outputs): the true limit.")
+    print(f"{'network':<34}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'peak RSS':>10}  target")
     with tempfile.TemporaryDirectory() as work:
         for name, network in networks.items():
             folder = Path(work) / name.split()[0]
-            for row, (mode, label, target) in enumerate(MODES):
+            random_wall = None
+            for row, (mode, label, target) in enumerate(m for m in MODES if peer or m[0] != "sumo-rl"):
                 r = in_child(measure_mode, mode, network, seconds, seed, str(folder))
                 share = 100 * r["step_s"] / r["wall_s"]
-                verdict = "" if target is None else f">= {target:g} %: {'met' if share >= target else 'MISSED'}"
-                print(f"{name if row == 0 else '':<22}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{r['rss_mb']:>7.0f} MB  {verdict}", flush=True)
+                per_decision_us = 1e6 * (r["wall_s"] - r["step_s"]) / (r["control_steps"] * r["agents"])
+                ratio, verdicts = "", []
+                if "replay" in r:
+                    replay = in_child(replay_in_child, *r["replay"])
+                    x = r["wall_s"] / replay["wall_s"]
+                    ratio = f"{x:.2f}"
+                    verdicts += [f"<= {REPLAY_LIMIT:g}x {'met' if x <= REPLAY_LIMIT else 'MISSED'}"]
+                    verdicts += [f"< {PYTHON_US_PER_DECISION:g} us {'met' if per_decision_us < PYTHON_US_PER_DECISION else 'MISSED'}"]
+                if mode == "random":
+                    random_wall = r["wall_s"]
+                if target == "peer" and random_wall is not None:
+                    speedup = r["wall_s"] / random_wall
+                    verdicts += [f"this env {speedup:.2f}x its speed (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
+                if isinstance(target, float):
+                    verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
+                python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"
+                print(
+                    f"{name if row == 0 else '':<34}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{python:>12}{ratio:>9}"
+                    f"{r['rss_mb']:>7.0f} MB  {'; '.join(verdicts)}",
+                    flush=True,
+                )
 
 
 # -- scaling ---------------------------------------------------------------------------------------
@@ -335,12 +512,12 @@ def section_memory(seconds: float, seed: int) -> None:
 # -- parallel --------------------------------------------------------------------------------------
 
 
-def sweep_wall(workers: int, runs: int, seconds: float, root: Path) -> float:
+def sweep_wall(workers: int | None, runs: int, seconds: float, root: Path, executor: str = "local", address: str | None = None) -> float:
     from sb3_tsc.reproduce import RunSpec, execute
 
     specs = [RunSpec(f"sweep/seed{s}", "controller", {"controller": "max-pressure", "seconds": seconds, "seed": s}) for s in range(runs)]
     t0 = time.perf_counter()
-    status = execute(specs, root, CONFIGS, workers=workers, echo=False)
+    status = execute(specs, root, CONFIGS, workers=workers, echo=False, executor=executor, address=address)
     wall = time.perf_counter() - t0
     if set(status.values()) != {"finished"}:
         raise RuntimeError(f"sweep failed: {status}")
@@ -379,11 +556,43 @@ def section_parallel(runs: int, sweep_seconds: float, train_episodes: int, train
     )
 
 
+# -- cluster ---------------------------------------------------------------------------------------
+
+RAY_PORT = 6399
+
+
+def ray_cli(*args: str) -> None:
+    import os
+    import subprocess
+
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    proc = subprocess.run([str(Path(sys.executable).parent / "ray"), *args], capture_output=True, text=True, env=env, timeout=300)
+    if proc.returncode != 0:
+        raise RuntimeError(f"ray {' '.join(args)} failed: {proc.stderr.strip().splitlines()[-1:]}")
+
+
+def section_cluster(runs: int, sweep_seconds: float) -> None:
+    """A two-node Ray cluster on this machine (a head and a second node joined to it, one CPU
+    each): the same sweep on one local worker and sent to the cluster with ``--address``."""
+    address = f"127.0.0.1:{RAY_PORT}"
+    print(f"\n== cluster: Ray head + 1 joined node on 127.0.0.1 (1 CPU each), sweep of {runs} Max Pressure runs of {sweep_seconds:g} s")
+    with tempfile.TemporaryDirectory() as work:
+        one = sweep_wall(1, runs, sweep_seconds, Path(work) / "local")
+        ray_cli("start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(RAY_PORT), "--num-cpus", "1", "--include-dashboard", "false", "--disable-usage-stats")
+        try:
+            ray_cli("start", "--address", address, "--node-ip-address", "127.0.0.1", "--num-cpus", "1", "--disable-usage-stats")
+            cluster = sweep_wall(None, runs, sweep_seconds, Path(work) / "cluster", executor="ray", address=address)
+        finally:
+            ray_cli("stop")
+    print(f"1 local worker {one:.1f} s, the 2-node cluster {cluster:.1f} s -> {one / cluster:.2f}x; both nodes stopped")
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=3600.0, help="episode length of the modes section (default 3600)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
+    p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
     p.add_argument("--scaling", type=int, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
     p.add_argument("--scaling-seconds", type=float, default=1500.0, help="episode length of the scaling runs (default 1500)")
     p.add_argument("--memory-seconds", type=float, default=1300.0, help="training episode with full buffers (default 1300)")
@@ -400,22 +609,17 @@ def main() -> int:
     print(f"sb3-tsc benchmark: Python {platform.python_version()}, SUMO {libsumo.getVersion()[1]}")
     started = time.perf_counter()
     if "modes" not in args.skip:
-        from sb3_tsc.scenario.spider import SpiderSpec, build_spider
-
         with tempfile.TemporaryDirectory() as folder:
-            spec = SpiderSpec()
-            net, routes = build_spider(folder, spec, end_s=args.seconds)
-            networks = {
-                "grid 4x4, literal test": {"kind": "grid", "n": 4},
-                f"spider {spec.arms}x{spec.circles}, trips": {"kind": "files", "net": str(net), "routes": str(routes)},
-            }
-            section_modes(networks, args.seconds, args.seed)
+            networks = benchmark_networks(Path(folder), args.seconds, args.seed, args.peer == "sumo-rl")
+            section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl")
     if "scaling" not in args.skip and args.scaling:
         section_scaling(args.scaling, args.scaling_seconds, args.seed)
     if "memory" not in args.skip:
         section_memory(args.memory_seconds, args.seed)
     if "parallel" not in args.skip:
         section_parallel(args.sweep_runs, args.sweep_seconds, args.train_episodes, args.train_seconds, args.seed)
+    if "cluster" not in args.skip:
+        section_cluster(args.sweep_runs, args.sweep_seconds)
     print(f"\nbenchmark wall time {time.perf_counter() - started:.0f} s")
     return 0
 
