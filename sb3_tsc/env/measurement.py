@@ -92,13 +92,11 @@ class NetworkProbe:
         count = [0] * n
         halting = [0] * n
         ids: list[list[str]] = [[] for _ in range(n)]
-        acc: dict[str, float] = {}
-        fuel = 0.0
         zones_of_lane = self.zones_of_lane
         vehicles = api.junction.getContextSubscriptionResults(self._anchor) or {}
+        acc = {v: d[_WAIT] for v, d in vehicles.items()}
+        fuel = float(sum(d[_FUEL] for d in vehicles.values()))
         for v, d in vehicles.items():
-            acc[v] = d[_WAIT]
-            fuel += d[_FUEL]
             zones = zones_of_lane.get(d[_LANE])
             if zones is None:
                 continue
