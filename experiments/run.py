@@ -326,7 +326,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="run.py", description="sb3-tsc: traffic-signal control on SUMO")
+    parser = _Parser(prog="run.py", description="sb3-tsc: traffic-signal control on SUMO", epilog="Errors are one line (exit code 2); add --debug anywhere for the full traceback.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     mj = sub.add_parser("main", help="the main job: short S2R2L training, then S2R2L vs Max Pressure on the test demand")
@@ -395,15 +395,31 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv = ["main", *argv]  # the main job, optionally with its options
+    debug = "--debug" in argv  # anywhere on the line: the full traceback instead of one line
+    argv = [a for a in argv if a != "--debug"]
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ConfigError as exc:
-        print(f"run.py: error: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("run.py: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if debug:
+            raise
+        print(f"run.py: error: {one_line_error(exc)}", file=sys.stderr)
+        return 2 if isinstance(exc, (ConfigError, OSError)) else 1
+
+
+def one_line_error(exc: BaseException) -> str:
+    """What the user reads: a setting, scenario, checkpoint, SUMO, output or worker error as it is;
+    a file the system refused with its path; anything else as an internal error."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, ConfigError):
+        return text
+    if isinstance(exc, OSError):
+        where = f" '{exc.filename}'" if exc.filename else ""
+        return f"cannot use{where}: {exc.strerror or text}; check the path, its permissions and the free disk space"
+    return f"internal error {type(exc).__name__}: {text or 'no message'}; rerun with --debug for the traceback and report it"
 
 
 if __name__ == "__main__":

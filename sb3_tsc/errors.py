@@ -13,6 +13,22 @@ class ScenarioError(ConfigError):
     """A network, route or configuration file cannot be used."""
 
 
+class CheckpointError(ConfigError):
+    """A checkpoint or run state cannot be read or does not fit the run."""
+
+
+class SumoError(ConfigError):
+    """SUMO stopped with an error while running (its own message is carried along)."""
+
+
+class OutputError(ConfigError):
+    """An output folder or file cannot be written, or a required output is missing."""
+
+
+class WorkerError(ConfigError):
+    """A worker process running part of the job died or failed."""
+
+
 class EpisodeError(RuntimeError):
     """The environment was used out of order (e.g. stepped after the episode ended)."""
 

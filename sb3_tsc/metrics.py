@@ -167,7 +167,7 @@ def correct_drops(rows: list[dict[str, float]], summary_file: Path | None) -> No
         row["dropped"] = float(counts[k]) if k >= 0 else 0.0
 
 
-def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float | None) -> dict[str, float]:
+def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float | None, arrived: int | None = None) -> dict[str, float]:
     """Trip-level delay from SUMO's tripinfo output (written with ``write-unfinished``).
 
     Parameters
@@ -178,12 +178,22 @@ def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float
         Vehicles SUMO dropped at the entrance (they have no tripinfo entry).
     max_depart_delay_s:
         Wait charged to each dropped vehicle.
+    arrived:
+        Vehicles SUMO counted as arrived; a trip output with another number of arrivals is
+        incomplete and refused.
+
+    Raises :class:`~sb3_tsc.errors.OutputError` when the file is missing, unreadable or incomplete:
+    a trip delay from part of the trips would be a wrong number.
     """
+    from sb3_tsc.errors import OutputError
+
     arrived_sum = arrived_n = 0.0
     unfinished_sum = unfinished_n = 0.0
     waiting_sum = waiting_n = 0.0
-    if Path(tripinfo_file).is_file():
-        opener = gzip.open if str(tripinfo_file).endswith(".gz") else open
+    if not Path(tripinfo_file).is_file():
+        raise OutputError(f"SUMO's trip output '{tripinfo_file}' is missing, so the trip delay cannot be computed; run the episode again and leave its sumo/ folder alone while it runs")
+    opener = gzip.open if str(tripinfo_file).endswith(".gz") else open
+    try:
         with opener(tripinfo_file, "rb") as stream:
             for elem in list_tripinfos(stream):
                 depart_delay = float(elem.get("departDelay", 0.0))
@@ -198,6 +208,13 @@ def trip_statistics(tripinfo_file: Path, dropped: int, max_depart_delay_s: float
                     unfinished_sum += time_loss + depart_delay
                     unfinished_n += 1
                 elem.clear()
+    except (OSError, EOFError, ET.ParseError, ValueError) as exc:
+        raise OutputError(f"SUMO's trip output '{tripinfo_file}' cannot be read ({' '.join(str(exc).split())}); run the episode again") from None
+    if arrived is not None and int(arrived_n) != int(arrived):
+        raise OutputError(
+            f"SUMO's trip output '{tripinfo_file}' lists {int(arrived_n)} arrived trips but SUMO counted {int(arrived)}; "
+            "the file is incomplete (changed while SUMO ran?); run the episode again"
+        )
     dropped_charge = dropped * (max_depart_delay_s or 0.0)
     total_n = arrived_n + unfinished_n + waiting_n + dropped
     total = arrived_sum + unfinished_sum + waiting_sum + dropped_charge

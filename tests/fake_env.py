@@ -3,8 +3,8 @@
 Three agents in a row (``a - b - c``), 3 observation values, 2 stages. Every control step takes
 5 simulated s. Agent k earns 1 when its action equals ``(step + k) % 2`` and 0 otherwise; its
 observation is ``[step parity, k / 2, its last reward]``. Everything is deterministic given
-the actions; the episode seed only shifts ``arrived``. With ``tripinfo``, closing the env writes
-one trip per control step whose time loss is the number of agents that missed their target.
+the actions. With ``tripinfo``, closing the env writes one arrived trip per control step whose
+time loss is the number of agents that missed their target.
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ class FakeSignalEnv(ParallelEnv):
             "in_network": 5.0,
             "loaded": float(10 * self.steps),
             "departed": float(10 * self.steps),
-            "arrived": float(10 * self.steps - 5 + self.episode_seed % 3),
+            "arrived": float(self.steps),  # the one trip per control step that close() writes
             "backlog": 0.0,
             "dropped": 0.0,
             "teleports": 0.0,

@@ -97,6 +97,8 @@ BAD_INPUTS = [
     (["evaluate", "--seconds", "nan"], "episode_s=nan is not a finite number"),
     (["evaluate", "--seconds", "inf"], "episode_s=inf is not a finite number"),
     (["train", "--max-green-s", "nan", "--episodes", "1"], "max_green_s=nan is not a finite number"),
+    (["evaluate", "--seed", "-1"], "seed=-1 is outside"),
+    (["train", "--seed", "-3", "--episodes", "1"], "seed=-3 is outside"),
     (["frobnicate"], "invalid choice"),
     (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
     (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),
@@ -110,6 +112,27 @@ def test_bad_input_is_one_line_exit_2(args, message, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_unwritable_outputs_are_one_line_exit_2(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for out, message in ((blocker / "sub", "Not a directory"), (blocker, "is a file")):
+        proc = run_cli("evaluate", "--seconds", "400", "--out", str(out), "--no-progress")
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr
+
+
+def test_an_address_ray_cannot_parse_is_one_line_exit_2(tmp_path):
+    pytest.importorskip("ray")
+    proc = run_cli("reproduce", "testing", "--executor", "ray", "--address", "host:xyz", "--out", str(tmp_path / "r"))
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and "cannot reach the Ray cluster at 'host:xyz'" in lines[-1] and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    proc = run_cli("evaluate", "--seed", "-1", "--out", str(tmp_path / "o"), "--debug")
+    assert proc.returncode != 0 and "Traceback" in proc.stderr and "seed=-1 is outside" in proc.stderr
 
 
 def test_bad_network_files(tmp_path, no_tls_net):

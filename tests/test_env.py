@@ -321,3 +321,34 @@ def test_episodes_give_the_recorded_observations_rewards_and_metrics(name, tmp_p
     keys = ["obs", "reward", "metrics", "edges"] + (["turns"] if controller == "max-pressure" else [])
     for key in keys:
         assert same(stored[f"{name}/{key}"], now[key]), key
+
+
+def test_sumo_failing_mid_episode_is_one_line(tmp_path, grid_net):
+    """A route with an unknown edge, read ahead by SUMO a few hundred seconds in: SUMO's own
+    message in one line, not a traceback from inside libsumo."""
+    from sb3_tsc.errors import SumoError
+
+    routes = tmp_path / "bad.rou.xml"
+    good = "".join(f'  <vehicle id="v{t}" type="car" depart="{t}"><route edges="In11_X11 X11_X21"/></vehicle>\n' for t in range(0, 1500, 100))
+    routes.write_text(f'<routes>\n  <vType id="car"/>\n{good}  <vehicle id="late" type="car" depart="1500"><route edges="In11_X11 nowhere"/></vehicle>\n</routes>\n')
+    env = make_env(FileScenario(net_file=grid_net, route_files=[routes]), EnvConfig(episode_s=2000.0, warmup_s=0.0, seed=0))
+    try:
+        env.reset(seed=0)
+        with pytest.raises(SumoError, match="nowhere") as caught:
+            while env.agents:
+                env.step(hold(env))
+        assert "\n" not in str(caught.value)
+    finally:
+        env.close()
+
+
+def test_missing_actions_and_a_closed_env(grid_net, empty_routes):
+    env = empty_env(grid_net, empty_routes, episode_s=60.0)
+    env.reset(seed=0)
+    actions = hold(env)
+    del actions["X23"]
+    with pytest.raises(ConfigError, match="no action for agent.*X23"):
+        env.step(actions)
+    env.close()
+    with pytest.raises(EpisodeError, match="call reset"):
+        env.step(hold(env))

@@ -191,18 +191,26 @@ def test_trip_statistics_reads_gzipped_tripinfo(tmp_path):
     assert (t["trips_arrived"], t["trips_unfinished"], t["trips_waiting_to_enter"]) == (2, 1, 1)
 
 
-def test_trip_statistics_missing_file_charges_only_the_dropped(tmp_path):
-    t = trip_statistics(tmp_path / "does_not_exist.xml", dropped=2, max_depart_delay_s=120)
-    assert t["trip_delay_s"] == 120.0  # (2 * 120) / 2
-    assert math.isnan(t["trip_delay_arrived_s"])
-    assert t["trips_arrived"] == 0
-    assert t["trips_unfinished"] == 0
-    assert t["trips_waiting_to_enter"] == 0
-    assert t["trips_dropped"] == 2
+def test_a_missing_unreadable_or_incomplete_trip_output_is_an_error(tmp_path):
+    from sb3_tsc.errors import OutputError
+
+    with pytest.raises(OutputError, match="is missing"):
+        trip_statistics(tmp_path / "does_not_exist.xml", dropped=2, max_depart_delay_s=120)
+    truncated = tmp_path / "truncated.xml"
+    truncated.write_text(TRIPINFO[: len(TRIPINFO) // 2])
+    with pytest.raises(OutputError, match="cannot be read"):
+        trip_statistics(truncated, dropped=0, max_depart_delay_s=120)
+    complete = tmp_path / "tripinfo.xml"
+    complete.write_text(TRIPINFO)
+    assert trip_statistics(complete, dropped=0, max_depart_delay_s=120, arrived=2)["trips_arrived"] == 2
+    with pytest.raises(OutputError, match="lists 2 arrived trips but SUMO counted 6359"):
+        trip_statistics(complete, dropped=0, max_depart_delay_s=120, arrived=6359)
 
 
 def test_trip_statistics_nothing_at_all_is_nan(tmp_path):
-    t = trip_statistics(tmp_path / "does_not_exist.xml", dropped=0, max_depart_delay_s=120)
+    empty = tmp_path / "empty.xml"
+    empty.write_text("<tripinfos/>\n")
+    t = trip_statistics(empty, dropped=0, max_depart_delay_s=120)
     assert math.isnan(t["trip_delay_s"])
     assert math.isnan(t["trip_delay_arrived_s"])
 

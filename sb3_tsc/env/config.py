@@ -77,6 +77,8 @@ class EnvConfig:
         check_setting_types(self, "env")
         if self.episode_s <= 0:
             raise ConfigError(f"episode_s={self.episode_s} is not positive; give a duration > 0 s")
+        if not 0 <= self.seed < 2**32:
+            raise ConfigError(f"seed={self.seed} is outside 0..{2**32 - 1}; give a non-negative seed")
         if self.warmup_s < 0:
             raise ConfigError(f"warmup_s={self.warmup_s} is negative; give 0 or more seconds")
         if self.warmup_s + self.timing.control_step_s > self.episode_s:

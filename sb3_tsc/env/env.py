@@ -38,7 +38,7 @@ from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 from sb3_tsc.env.turns import TurnCounter
 from sb3_tsc.env.zones import ZoneWaiting
-from sb3_tsc.errors import ConfigError, EpisodeError
+from sb3_tsc.errors import ConfigError, EpisodeError, SumoError
 
 
 def check_arguments(scenario: Any, config: EnvConfig, warmup_controller: Any, render_mode: str | None) -> None:
@@ -281,6 +281,8 @@ class TrafficSignalEnv(ParallelEnv):
 
     def close(self) -> None:
         self.sim.close()
+        self._finished = True
+        self.agents = []
 
     def render(self) -> None:
         """The GUI renders itself when ``render_mode='human'``; nothing to return."""
@@ -342,7 +344,18 @@ class TrafficSignalEnv(ParallelEnv):
                     f"give an integer stage index 0..{n - 1}"
                 )
             requests[agent] = value
+        missing = [a for a in self.agents if a not in requests]
+        if missing and not self._released:
+            raise ConfigError(f"no action for agent(s) {', '.join(missing)}; give every live agent a stage index")
         return requests
+
+    def _run_to(self, time_s: float) -> None:
+        """Run SUMO up to ``time_s``; SUMO's own error becomes a one-line :class:`SumoError`."""
+        try:
+            self.sim.api.simulationStep(time_s)
+        except Exception as exc:  # libsumo's TraCIException, TraCI's FatalTraCIError
+            message = " ".join(str(exc).split()) or type(exc).__name__
+            raise SumoError(f"SUMO stopped before {time_s:g} s: {message}; check the scenario's files and the disk") from None
 
     def _advance(self, requests: dict[str, int]) -> None:
         """Apply the timing rules and run SUMO for one control step."""
@@ -350,7 +363,7 @@ class TrafficSignalEnv(ParallelEnv):
         timing = self.config.timing
         t0 = api.simulation.getTime()
         if self._released:
-            api.simulationStep(t0 + timing.control_step_s)
+            self._run_to(t0 + timing.control_step_s)
             return
         switches: list[tuple[str, str, str, str]] = []
         for agent, timer in self.timers.items():
@@ -371,10 +384,10 @@ class TrafficSignalEnv(ParallelEnv):
             changes.setdefault(yellow_s + all_red_s, []).append((agent, green))
         for offset in sorted(changes):
             if offset > 0:
-                api.simulationStep(t0 + offset)
+                self._run_to(t0 + offset)
             for agent, state in changes[offset]:
                 api.trafficlight.setRedYellowGreenState(agent, state)
-        api.simulationStep(t0 + timing.control_step_s)
+        self._run_to(t0 + timing.control_step_s)
 
     def _read(self) -> None:
         snap = self.probe.read()

@@ -68,8 +68,9 @@ class RayCluster:
         if not ray.is_initialized():
             try:
                 ray.init(address=address, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
-            except ConnectionError as exc:
-                raise ConfigError(f"cannot reach the Ray cluster at '{address}' ({exc}); start it with 'ray start --head' or fix --address") from None
+            except (ConnectionError, ValueError, RuntimeError) as exc:  # unreachable, or an address Ray cannot parse
+                message = " ".join(str(exc).split())
+                raise ConfigError(f"cannot reach the Ray cluster at '{address}' ({message}); start it with 'ray start --head' or fix --address (host:port)") from None
             self._started_here = True
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.workers = workers or max(cpus, 1)

@@ -99,6 +99,8 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         check_setting_types(self, "training")
+        if not 0 <= self.seed < 2**32:
+            raise ConfigError(f"seed={self.seed} is outside 0..{2**32 - 1}; give a non-negative seed")
         if isinstance(self.scenario, dict):
             object.__setattr__(self, "scenario", ScenarioConfig.from_dict(self.scenario))
         if self.scheme not in SCHEMES:

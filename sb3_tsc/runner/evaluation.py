@@ -96,7 +96,8 @@ def run_episode(
         env.close()  # flushes SUMO's tripinfo and summary outputs
     correct_drops(recorder.rows, base.sumo_summary_file)
     recorder.write_csv(out / "metrics.csv")
-    trips = trip_statistics(base.tripinfo_file, recorder.rows[-1]["dropped"], base.config.max_depart_delay_s)
+    last = recorder.rows[-1]
+    trips = trip_statistics(base.tripinfo_file, last["dropped"], base.config.max_depart_delay_s, arrived=int(last["arrived"]))
     summary = {"controller": label, **recorder.summary(trips, begin_s=base.begin_s)}
     write_json(out / "summary.json", summary)
     return summary
