@@ -6,6 +6,7 @@ independent route (empirical frequencies against hand probabilities, snapshots o
 
 from __future__ import annotations
 
+import csv
 import math
 
 import gymnasium as gym
@@ -643,6 +644,7 @@ def test_learner_with_n_step_returns_takes_the_delayed_reward_path():
         lambda: LearnerConfig.from_dict({"exploration": {"bogus": 1}}),
         lambda: LearnerConfig.from_dict({"per": {"bogus": 1}}),
         lambda: learner(optimizer="rmsprop"),
+        lambda: LearnerConfig(batched_updates="yes"),
     ],
 )
 def test_config_validation_raises_config_error(build):
@@ -926,3 +928,187 @@ def test_every_step_reading_stores_each_control_step():
     uniform.train(1, 4)
     assert uniform.stats["loss"] >= 0 and math.isnan(uniform.stats["per_beta"])
     assert type(learner(per=PERConfig(enabled=False), decisions="every_step").replay_buffer).__name__ == "NStepReplayBuffer"
+
+
+# ---------------------------------------------------------------------------------------------
+# Batched learning steps: the independent route is each learner's own train, one after another
+# ---------------------------------------------------------------------------------------------
+
+
+def filled_learners(dims: list[int], **config) -> list[PrioritizedDQN]:
+    """Learners of input sizes ``dims`` (seeds 0, 1, ...) whose buffers hold 80 random steps each,
+    the same for the same arguments: decisions at two steps of three, an episode end every 30."""
+    models = []
+    for k, dim in enumerate(dims):
+        model = learner(obs_dim=dim, seed=k, learning_starts=10**9, **config)
+        feeder = LockstepLearner(model)
+        rng = np.random.default_rng(100 + k)
+        for t in range(80):
+            obs, next_obs = rng.random(dim, dtype=np.float32), rng.random(dim, dtype=np.float32)
+            feeder.store(obs, int(rng.integers(2)), float(rng.normal()), next_obs, truncated=t % 30 == 29, had_choice=True, decision=t % 3 != 1)
+        models.append(model)
+    return models
+
+
+def learning_round(models: list[PrioritizedDQN], batched: bool, seed: int) -> tuple:
+    """One learning step of every model from seeded global generators; their states afterwards."""
+    from sb3_tsc.learners.batched_update import train_together
+
+    th.manual_seed(seed)
+    np.random.seed(seed)
+    if batched:
+        train_together(models)
+    else:
+        for model in models:
+            model.train(model.gradient_steps, model.batch_size)
+    return th.get_rng_state(), np.random.get_state()[1].copy()
+
+
+def assert_learned_alike(sequential: list[PrioritizedDQN], batched: list[PrioritizedDQN]) -> None:
+    for a, b in zip(sequential, batched, strict=True):
+        for p, q in zip(a.q_net.parameters(), b.q_net.parameters(), strict=True):
+            np.testing.assert_allclose(q.detach().numpy(), p.detach().numpy(), rtol=0, atol=1e-6)
+        state_a, state_b = a.policy.optimizer.state_dict()["state"], b.policy.optimizer.state_dict()["state"]
+        assert state_b.keys() == state_a.keys()  # each learner's own optimizer state, none where SGD keeps none
+        for index, entries in state_a.items():
+            for key, value in entries.items():
+                np.testing.assert_allclose(state_b[index][key].numpy(), value.numpy(), rtol=1e-5, atol=1e-7)
+        assert b.stats == pytest.approx(a.stats, rel=1e-5, nan_ok=True)
+        assert (b.learning_steps, b._n_updates, b.exploration_rate) == (a.learning_steps, a._n_updates, a.exploration_rate)
+        assert dict(b.logger.name_to_value) == pytest.approx(dict(a.logger.name_to_value), rel=1e-5)
+        assert b.per_rng.bit_generator.state == a.per_rng.bit_generator.state
+        n = a.replay_buffer.size()
+        if hasattr(a.replay_buffer, "tree"):
+            np.testing.assert_allclose(b.replay_buffer.tree[np.arange(n)], a.replay_buffer.tree[np.arange(n)], rtol=1e-5)
+            assert b.replay_buffer.max_priority == pytest.approx(a.replay_buffer.max_priority, rel=1e-5)
+
+
+def refuse_own_train(models: list[PrioritizedDQN], monkeypatch) -> None:
+    """Make sure the batched path trains them (it falls back to ``train`` only for networks it cannot stack)."""
+    for model in models:
+        monkeypatch.setattr(model, "train", lambda *args: pytest.fail("trained one by one"))
+
+
+BATCHED_CASES = {
+    # thesis Table 2 and 3 shapes of settings: dropout 0.4 on the inputs, SGD, MSE, no clipping
+    "thesis": dict(n_steps=3, batch_size=16, learning_rate=0.05),
+    # the tuned reading: Adam, Huber, dropout after the first layer, gradients clipped, two gradient steps
+    "tuned": dict(
+        n_steps=2, batch_size=16, learning_rate=0.01, optimizer="adam", loss="huber", dropout_at="hidden", max_grad_norm=0.05, gradient_steps=2
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BATCHED_CASES))
+def test_batched_rounds_match_sequential_rounds_with_dropout_per_and_two_input_sizes(case, monkeypatch):
+    config = BATCHED_CASES[case]
+    dims = [4, 6, 4, 6, 6]  # two groups, interleaved: the dropout masks of both come from one generator
+    sequential, batched = filled_learners(dims, **config), filled_learners(dims, **config)
+    before = [params(m.q_net) for m in sequential]
+    refuse_own_train(batched, monkeypatch)
+    for seed in range(3):  # Adam's moments exist from the second round on: optimizers step together then
+        states = learning_round(sequential, False, seed)
+        batched_states = learning_round(batched, True, seed)
+        assert th.equal(states[0], batched_states[0])  # as many dropout draws from torch's generator
+        assert_learned_alike(sequential, batched)
+        if seed == 0:
+            first_round = [params(m.q_net) for m in batched]
+    assert all(not same(params(m.q_net), b) for m, b in zip(sequential, before))
+    assert all(m.replay_buffer.tree[np.arange(m.replay_buffer.size())].std() > 0 for m in sequential)  # priorities were set
+    # the comparison sees the masks: the same first round with another seed's masks gives other weights
+    other = filled_learners(dims, **config)
+    learning_round(other, True, 99)
+    differs = max(float((p - q).abs().max()) for m, b in zip(other, first_round) for p, q in zip(params(m.q_net), b))
+    assert differs > 1e-4
+
+
+@pytest.mark.parametrize(
+    "decisions, n_steps, dropout",
+    [("every_step", 1, 0.0), ("choice_points", 2, 0.4)],  # SB3's uniform buffer (numpy's global generator); ours with alpha 0
+)
+def test_batched_rounds_match_without_per_and_double_q_and_with_mse(decisions, n_steps, dropout, monkeypatch):
+    config = dict(
+        per=PERConfig(enabled=False), double_q=False, loss="mse", decisions=decisions, n_steps=n_steps, dropout=dropout,
+        batch_size=8, learning_rate=0.05, gradient_steps=3,
+    )  # fmt: skip
+    dims = [4, 6, 4]
+    sequential, batched = filled_learners(dims, **config), filled_learners(dims, **config)
+    assert ("NStep" not in type(sequential[0].replay_buffer).__name__) == (decisions == "every_step")  # one-step SB3 buffer: gamma
+    refuse_own_train(batched, monkeypatch)
+    for seed in range(2):
+        assert [s.tolist() for s in learning_round(sequential, False, seed)] == [s.tolist() for s in learning_round(batched, True, seed)]
+        assert_learned_alike(sequential, batched)
+    assert all(math.isnan(m.stats["per_beta"]) for m in batched)
+
+
+def test_step_optimizers_matches_each_optimizers_own_step(monkeypatch):
+    import torch.optim.adam as torch_adam
+
+    from sb3_tsc.learners.optimizers import step_optimizers
+
+    def optimizers(seed: int) -> list[th.optim.Optimizer]:
+        gen = th.Generator().manual_seed(seed)
+        made = []
+        for kind, settings in ((th.optim.Adam, {"lr": 0.1}), (th.optim.Adam, {"lr": 0.1}), (th.optim.Adam, {"lr": 0.2}), (th.optim.SGD, {"lr": 0.1, "momentum": 0.9})):
+            made.append(kind([th.nn.Parameter(th.randn(3, 2, generator=gen)), th.nn.Parameter(th.randn(2, generator=gen))], **settings))
+        return made
+
+    alone, together = optimizers(0), optimizers(0)
+    calls = []  # (parameters, foreach) of each call of torch's functional adam, which Adam.step calls too
+    real_adam = torch_adam.adam
+    monkeypatch.setattr(torch_adam, "adam", lambda params, *args, **kwargs: calls.append((len(params), kwargs["foreach"])) or real_adam(params, *args, **kwargs))
+    gen = th.Generator().manual_seed(1)
+    for _ in range(3):  # the first step creates the state, the next ones share a foreach call where settings agree
+        grads = [[th.randn(p.shape, generator=gen) for p in opt.param_groups[0]["params"]] for opt in alone]
+        for opts in (alone, together):
+            for opt, gs in zip(opts, grads):
+                for p, g in zip(opt.param_groups[0]["params"], gs):
+                    p.grad = g.clone()
+        for opt in alone:
+            opt.step()
+        calls.clear()
+        step_optimizers(together)
+        for a, b in zip(alone, together):
+            for p, q in zip(a.param_groups[0]["params"], b.param_groups[0]["params"]):
+                np.testing.assert_allclose(q.detach().numpy(), p.detach().numpy(), rtol=1e-6, atol=1e-7)
+                for key, value in a.state[p].items():
+                    np.testing.assert_allclose(b.state[q][key].numpy(), value.numpy(), rtol=1e-6, atol=1e-7)
+    assert calls == [(4, True), (2, True)]  # the two Adams of lr 0.1 in one call, the third alone
+    assert float(together[0].state[together[0].param_groups[0]["params"][0]]["step"]) == 3.0
+
+
+def test_lockstep_training_with_batched_updates_matches_one_learner_after_another(tmp_path, monkeypatch):
+    from fake_env import FakeSignalEnv
+
+    import sb3_tsc.runner.lockstep as lockstep
+    from sb3_tsc.learners.batched_update import train_together
+    from sb3_tsc.runner import EnvFactory, TrainConfig, train
+    from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners
+
+    factory = EnvFactory(env_class=FakeSignalEnv, warmup_controller=None)
+    calls = []
+    monkeypatch.setattr(lockstep, "train_together", lambda models: calls.append(len(models)) or train_together(models))
+
+    rows, models = {}, {}
+    for batched in (False, True):
+        config = TrainConfig().with_overrides(
+            scheme="s2rl", episodes=2, seed=4, env={"episode_s": 400.0},  # 20 control steps per episode
+            learner={"learning_starts": 4, "train_freq": 2, "batch_size": 8, "buffer_size": 200, "target_update_interval": 10,
+                     "n_steps": 2, "optimizer": "adam", "learning_rate": 0.01, "batched_updates": batched},
+        )  # fmt: skip
+        run = tmp_path / str(batched)
+        train(config, run, progress=False, echo=False, factory=factory)
+        with (run / "episodes.csv").open() as f:
+            rows[batched] = [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+        spaces = factory.training(config, tmp_path / f"spaces-{batched}").spaces()
+        models[batched] = load_learners(latest_checkpoint(run), spaces, load_buffers=False)
+    assert calls == [3] * 19  # every learner learns at t = 4, 6, ..., 40, the three together
+    assert len(rows[True]) == 2 and rows[False] == rows[True]  # the same actions, rewards and epsilon
+    sequential, batched = models[False], models[True]
+    assert {a: m.observation_space.shape for a, m in batched.items()} == {"a": (6,), "b": (9,), "c": (6,)}  # two groups
+    for agent, model in sequential.items():
+        assert model.learning_steps == batched[agent].learning_steps == 19
+        for p, q in zip(model.q_net.parameters(), batched[agent].q_net.parameters(), strict=True):
+            np.testing.assert_allclose(q.detach().numpy(), p.detach().numpy(), rtol=0, atol=1e-5)
+    fresh = make_learner(sequential["b"].observation_space, sequential["b"].action_space, config.learner, config.learner_seed(1), 1)
+    assert not same(params(fresh.q_net), params(sequential["b"].q_net))  # training moved the weights

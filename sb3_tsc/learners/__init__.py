@@ -12,6 +12,7 @@ _WHERE = {
     "epsilon_greedy": "acting",
     "SharedGreedy": "acting",
     "BatchedGreedy": "batched",
+    "train_together": "batched_update",
     "SumTree": "sum_tree",
     "PrioritizedNStepReplayBuffer": "buffers",
     "SharedPrioritizedBuffer": "buffers",

@@ -22,17 +22,33 @@ import torch as th
 
 from sb3_tsc.learners.acting import epsilon_greedy
 
-_PASS_THROUGH = (th.nn.Flatten, th.nn.Dropout, th.nn.Identity)
+_SKIPPED = (th.nn.Flatten, th.nn.Identity)  # no-ops on a batch of flat observations
+_LAYERS = (th.nn.Linear, th.nn.ReLU, th.nn.Dropout)
+
+
+def network_layers(q_net: th.nn.Module) -> list[th.nn.Module]:
+    """The ``Linear``, ``ReLU`` and ``Dropout`` layers of a Q-network, in the order it applies them.
+
+    Raises ``ValueError`` when the network holds any other layer than these, Flatten or Identity.
+    """
+    layers: list[th.nn.Module] = []
+    for module in q_net.modules():
+        if isinstance(module, _LAYERS):
+            layers.append(module)
+        elif len(list(module.children())) == 0 and not isinstance(module, _SKIPPED):
+            raise ValueError(f"cannot batch a Q-network holding {type(module).__name__}")
+    if not any(isinstance(m, th.nn.Linear) for m in layers):
+        raise ValueError("the Q-network has no Linear layer")
+    return layers
 
 
 def linear_chain(q_net: th.nn.Module) -> list[tuple[np.ndarray, np.ndarray, bool]]:
-    """``(weight, bias, relu_after)`` of every ``Linear`` of a Q-network, in order.
+    """``(weight, bias, relu_after)`` of every ``Linear`` of a Q-network, in order (dropout off).
 
-    Raises ``ValueError`` when the network holds a layer other than Linear, ReLU, Flatten,
-    Dropout (off when acting) or Identity.
+    Raises ``ValueError`` as :func:`network_layers` does, and for a ReLU before the first Linear.
     """
     layers: list[tuple[np.ndarray, np.ndarray, bool]] = []
-    for module in q_net.modules():
+    for module in network_layers(q_net):
         if isinstance(module, th.nn.Linear):
             bias = module.bias.detach().cpu().numpy() if module.bias is not None else np.zeros(module.out_features, np.float32)
             layers.append((module.weight.detach().cpu().numpy().copy(), bias.copy(), False))
@@ -41,10 +57,6 @@ def linear_chain(q_net: th.nn.Module) -> list[tuple[np.ndarray, np.ndarray, bool
                 raise ValueError("a ReLU before the first Linear layer is not supported")
             w, b, _ = layers[-1]
             layers[-1] = (w, b, True)
-        elif len(list(module.children())) == 0 and not isinstance(module, _PASS_THROUGH):
-            raise ValueError(f"cannot batch a Q-network holding {type(module).__name__}")
-    if not layers:
-        raise ValueError("the Q-network has no Linear layer")
     return layers
 
 

@@ -76,6 +76,14 @@ class LearnerConfig:
     switch at maximum green) is not stored as the agent's choice, its reward is discounted into
     the transition of the decision before it, and n-step returns count decisions. The schedules
     (``train_freq``, ``learning_starts``, target sync, epsilon) still count control steps.
+
+    ``batched_updates`` (independent learners in lockstep only; no effect on the shared learner):
+    the learners due to learn at a control step learn together once all of them have stored it,
+    equal-shaped networks in one batched gradient step
+    (:func:`~sb3_tsc.learners.batched_update.train_together`). Each learner's samples, dropout
+    masks, optimizer state and priorities stay its own and come in the same order, so the result
+    is that of learning one after another up to float rounding, not bit for bit; off by default,
+    the order of operations of the recorded runs.
     """
 
     batch_size: int = 64
@@ -97,6 +105,7 @@ class LearnerConfig:
     dropout_at: str = "input"
     double_q: bool = True
     decisions: str = "choice_points"
+    batched_updates: bool = False
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     per: PERConfig = field(default_factory=PERConfig)
 

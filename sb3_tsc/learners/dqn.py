@@ -6,7 +6,9 @@ The subclass changes SB3's documented hooks only:
 
 * ``train``: Double DQN targets (the online network, with dropout off, picks the next action and
   the target network values it), an importance-weighted MSE (or Huber) loss, and priority updates
-  after every gradient step;
+  after every gradient step; its pieces (:meth:`PrioritizedDQN.sample_replay`, :func:`td_targets`,
+  :func:`weighted_loss`, :meth:`PrioritizedDQN.end_learning_step`) also serve
+  :func:`~sb3_tsc.learners.batched_update.train_together`, which trains many learners at once;
 * ``_on_step``: epsilon follows ``max(decay ** t, final)`` with t counted in control steps,
   learning steps or episodes (see :class:`~sb3_tsc.learners.config.ExplorationConfig`);
 * ``predict``: epsilon-greedy through :func:`~sb3_tsc.learners.acting.epsilon_greedy`.
@@ -165,6 +167,29 @@ class PrioritizedDQN(DQN):
         return epsilon_greedy(actions.reshape(-1), self.exploration_rate, self.action_space).reshape(actions.shape), state
 
     # -- fitting ----------------------------------------------------------------------------------
+    def sample_replay(self, batch_size: int, beta: float) -> tuple[Any, th.Tensor]:
+        """A batch from the replay buffer and its importance weights (ones without PER).
+
+        Parameters
+        ----------
+        batch_size:
+            Transitions in the batch.
+        beta:
+            PER exponent of the importance weights (unused without PER).
+        """
+        if self.learner_config.per.enabled:
+            data = self.replay_buffer.sample_prioritized(batch_size, beta, self.per_rng)
+            return data, data.weights
+        if hasattr(self.replay_buffer, "sample_prioritized"):  # decisions without PER: alpha 0 is uniform
+            data = self.replay_buffer.sample_prioritized(batch_size, 0.0, self.per_rng)
+        else:
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+        return data, th.ones_like(data.rewards)
+
+    def bootstrap_discounts(self, data: Any) -> th.Tensor | float:
+        """Discount of each transition's bootstrap: the n-step buffer's, or gamma for one-step replay."""
+        return data.discounts if data.discounts is not None else self.gamma
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
@@ -172,34 +197,19 @@ class PrioritizedDQN(DQN):
         beta = self.beta
         losses, td_abs, q_mean = [], [], []
         for _ in range(gradient_steps):
-            if prioritized:
-                data = self.replay_buffer.sample_prioritized(batch_size, beta, self.per_rng)
-                weights = data.weights
-            elif hasattr(self.replay_buffer, "sample_prioritized"):  # decisions without PER: alpha 0 is uniform
-                data = self.replay_buffer.sample_prioritized(batch_size, 0.0, self.per_rng)
-                weights = th.ones_like(data.rewards)
-            else:
-                data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-                weights = th.ones_like(data.rewards)
-            discounts = data.discounts if data.discounts is not None else self.gamma
+            data, weights = self.sample_replay(batch_size, beta)
             with th.no_grad():
                 next_target = self.q_net_target(data.next_observations)
+                next_online = None
                 if self.learner_config.double_q:
                     # the online network picks the next action, without dropout
                     self.q_net.set_training_mode(False)
-                    next_actions = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
+                    next_online = self.q_net(data.next_observations)
                     self.q_net.set_training_mode(True)
-                    next_q = next_target.gather(1, next_actions)
-                else:
-                    next_q = next_target.max(dim=1, keepdim=True).values
-                target = data.rewards + (1.0 - data.dones) * discounts * next_q
+                target = td_targets(data.rewards, data.dones, self.bootstrap_discounts(data), next_target, next_online)
             current_all = self.q_net(data.observations)
-            current = current_all.gather(1, data.actions.long())
-            if self.learner_config.loss == "mse":
-                elementwise = (current - target).pow(2)
-            else:
-                elementwise = F.smooth_l1_loss(current, target, reduction="none")
-            loss = (weights * elementwise).mean()
+            current = current_all.gather(-1, data.actions.long())
+            loss = weighted_loss(current, target, weights, self.learner_config.loss)
             self.policy.optimizer.zero_grad()
             loss.backward()
             if math.isfinite(self.max_grad_norm):  # inf: no clipping (the thesis)
@@ -212,6 +222,20 @@ class PrioritizedDQN(DQN):
             td_abs.append(float(td.mean()))
             q_mean.append(float(current_all.detach().mean()))
         self.policy.set_training_mode(False)  # dropout only in the fitting pass
+        self.end_learning_step(gradient_steps, losses, td_abs, q_mean, beta)
+
+    def end_learning_step(self, gradient_steps: int, losses: list[float], td_abs: list[float], q_mean: list[float], beta: float) -> None:
+        """Count a learning step and record its statistics.
+
+        Parameters
+        ----------
+        gradient_steps:
+            Gradient steps it took.
+        losses, td_abs, q_mean:
+            Per gradient step: the weighted loss, the mean |TD error| and the mean Q-value of the batch.
+        beta:
+            The PER exponent it sampled with.
+        """
         self._n_updates += gradient_steps
         self.learning_steps += 1
         self.exploration_rate = self.learner_config.exploration.epsilon(self.schedule_clock())
@@ -219,7 +243,46 @@ class PrioritizedDQN(DQN):
             "loss": float(np.mean(losses)),
             "td_error_abs": float(np.mean(td_abs)),
             "q_mean": float(np.mean(q_mean)),
-            "per_beta": beta if prioritized else float("nan"),
+            "per_beta": beta if self.learner_config.per.enabled else float("nan"),
         }
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", self.stats["loss"])
+
+
+def td_targets(
+    rewards: th.Tensor, dones: th.Tensor, discounts: th.Tensor | float, next_q_target: th.Tensor, next_q_online: th.Tensor | None = None
+) -> th.Tensor:
+    """n-step targets ``r + (1 - done) * discount * Q_target(s', a')``, actions on the last axis.
+
+    Parameters
+    ----------
+    rewards, dones, discounts:
+        Per transition (``(..., batch, 1)``); ``discounts`` may be one number.
+    next_q_target:
+        Target network's Q-values of the next observations (``(..., batch, actions)``).
+    next_q_online:
+        The online network's (dropout off): Double DQN takes its greedy action a'. None: a' is
+        the target network's own greedy action (plain DQN).
+    """
+    if next_q_online is not None:
+        next_q = next_q_target.gather(-1, next_q_online.argmax(dim=-1, keepdim=True))
+    else:
+        next_q = next_q_target.max(dim=-1, keepdim=True).values
+    return rewards + (1.0 - dones) * discounts * next_q
+
+
+def weighted_loss(current: th.Tensor, target: th.Tensor, weights: th.Tensor, loss: str) -> th.Tensor:
+    """Importance-weighted mean of the elementwise MSE or Huber loss over the last two axes (batch, 1).
+
+    Parameters
+    ----------
+    current, target, weights:
+        Q(s, a), its target and the importance weight of each transition (``(..., batch, 1)``).
+    loss:
+        ``mse`` or ``huber``.
+    """
+    if loss == "mse":
+        elementwise = (current - target).pow(2)
+    else:
+        elementwise = F.smooth_l1_loss(current, target, reduction="none")
+    return (weights * elementwise).mean(dim=(-2, -1))

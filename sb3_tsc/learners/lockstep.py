@@ -100,14 +100,34 @@ class LockstepLearner:
         had_choice: bool | None = None,
         decision: bool | None = None,
     ) -> bool:
-        """Store one control step, count it, and learn when the schedule says so; True if it learned.
+        """Store one control step (:meth:`store`) and learn at once when due; True if it learned."""
+        if self.store(obs, action, reward, next_obs, truncated, terminated, stream, had_choice, decision):
+            self.learn()
+            return True
+        return False
+
+    def store(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        truncated: bool,
+        terminated: bool = False,
+        stream: int = 0,
+        had_choice: bool | None = None,
+        decision: bool | None = None,
+    ) -> bool:
+        """Store one control step and count it; True if the schedule says to learn now.
 
         A truncated step (time limit) is stored as ``done`` with ``TimeLimit.truncated`` set, so
         SB3 bootstraps it instead of treating it as terminal. ``stream`` is the simulation worker
         the step came from; every schedule counts control steps, so K workers give the same
         learning per step as one. ``had_choice`` (the action decided this step) and ``decision``
         (the agent has a choice at ``next_obs``) let a buffer that stores decisions gather the
-        steps between two decision points into one transition.
+        steps between two decision points into one transition. A learner that is due learns
+        through :meth:`learn`, or with others through
+        :func:`~sb3_tsc.learners.batched_update.train_together`, before its next step is stored.
         """
         model = self.model
         done = terminated or truncated
@@ -119,10 +139,11 @@ class LockstepLearner:
         buffer.add(obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos)
         model.num_timesteps += 1
         model._on_step()  # SB3's per-step hook, as collect_rollouts calls it: target sync, epsilon
-        if model.num_timesteps >= model.learning_starts and model.num_timesteps % model.train_freq.frequency == 0:
-            model.train(model.gradient_steps, model.batch_size)
-            return True
-        return False
+        return model.num_timesteps >= model.learning_starts and model.num_timesteps % model.train_freq.frequency == 0
+
+    def learn(self) -> None:
+        """One learning step, as SB3's rollouts call ``train``."""
+        self.model.train(self.model.gradient_steps, self.model.batch_size)
 
     def end_episode(self) -> None:
         """Advance the learner's episode clock."""

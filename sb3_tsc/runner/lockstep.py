@@ -10,6 +10,7 @@ Read top to bottom:
             the simulations advance 5 s; each transition goes into its own agent's buffer
               (simulation k's into stream k)
             each learner learns / syncs its target on its own schedule
+              (batched_updates: those due learn together once every agent has stored the step)
         log the episodes, checkpoint everything atomically
 
 With K worker processes the loop is pipelined: as soon as the workers return a step, the next
@@ -26,7 +27,7 @@ from typing import Any, Callable
 import numpy as np
 
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.learners import BatchedGreedy, LockstepLearner, PrioritizedDQN, make_learner
+from sb3_tsc.learners import BatchedGreedy, LockstepLearner, PrioritizedDQN, make_learner, train_together
 from sb3_tsc.runner.checkpoint import load_learners, restore_random_states, save_checkpoint
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.context import TrainingRun
@@ -79,14 +80,32 @@ class Lockstep:
         return [self.acting.epsilon_greedy(obs) for obs in observations]
 
     def observe(self, obs: list[dict], actions: list[dict], steps: list[SimStep]) -> None:
-        """Hand every agent its transitions, simulation by simulation; log each learning step."""
+        """Hand every agent its transitions, simulation by simulation; log each learning step.
+
+        A learner due to learn learns at once, or with ``batched_updates`` together with the
+        others due once all of them have stored the simulation's step.
+        """
+        batched = self.config.learner.batched_updates
         for k, step in enumerate(steps):
             self.global_step += 1
+            due: list[str] = []
             for a, learner in self.learners.items():
                 choice = (step.had_choice[a], step.decision[a]) if step.had_choice is not None else (None, None)
                 transition = (obs[k][a], actions[k][a], step.rewards[a], step.observations[a], step.truncations[a], step.terminations[a])
-                if learner.observe(*transition, stream=k, had_choice=choice[0], decision=choice[1]):
-                    self.logger.learner(a, learner.model.stats, learner.model.exploration_rate, self.global_step)
+                if learner.store(*transition, stream=k, had_choice=choice[0], decision=choice[1]):
+                    if batched:
+                        due.append(a)
+                    else:
+                        learner.learn()
+                        self.log_learning(a)
+            if due:
+                train_together([self.learners[a].model for a in due])
+                for a in due:
+                    self.log_learning(a)
+
+    def log_learning(self, agent: str) -> None:
+        model = self.learners[agent].model
+        self.logger.learner(agent, model.stats, model.exploration_rate, self.global_step)
 
     def exploration_rate(self) -> float:
         return float(np.mean([lr.model.exploration_rate for lr in self.learners.values()]))
