@@ -17,7 +17,7 @@ _WHERE = {
     "make_env": "envs",
     "checkpoint_config": "evaluation",
     "evaluate": "evaluation",
-    "prepare_out_dir": "evaluation",
+    "run_folder": "folders",
     "run_episode": "evaluation",
     "train": "training",
 }

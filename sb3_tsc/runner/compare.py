@@ -6,11 +6,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
 from sb3_tsc.runner.config import EvalConfig
 from sb3_tsc.runner.evaluation import evaluate
+from sb3_tsc.runner.folders import run_folder
 
 
 def compare_controllers(
@@ -33,11 +33,13 @@ def compare_controllers(
     out_dir:
         Parent folder of the runs.
     """
-    out = Path(out_dir)
-    if (out / "comparison.md").exists() and not overwrite:
-        raise ConfigError(f"'{out}' already holds a comparison; choose another --out or pass --overwrite")
     runs = [replace(config, controller=name, label=None) for name in controllers]  # each name is checked before any run
-    out.mkdir(parents=True, exist_ok=True)
+    with run_folder(out_dir, "comparison", overwrite) as out:
+        return _compare(config, runs, out, progress, overwrite, echo)
+
+
+def _compare(config: EvalConfig, runs: list[EvalConfig], out: Path, progress: bool, overwrite: bool, echo: bool) -> list[dict[str, Any]]:
+    """The runs of :func:`compare_controllers` and their table, in the claimed folder ``out``."""
     summaries = []
     for run in runs:
         summary = evaluate(run, out / run.controller, progress, overwrite)

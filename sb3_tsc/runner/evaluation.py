@@ -13,22 +13,12 @@ from typing import Any, Callable
 
 from sb3_tsc import __version__
 from sb3_tsc.controllers import make_controller as make_named_controller
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import ConfigError, OutputError
 from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
 from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.folders import run_folder
 from sb3_tsc.scenario import ScenarioConfig
-
-
-def prepare_out_dir(out_dir: str | Path, overwrite: bool = False) -> Path:
-    """Create ``out_dir``; refuse to write over an earlier run's results unless asked to."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"output path '{out}' is a file; give a folder for --out")
-    if (out / "summary.json").exists() and not overwrite:
-        raise ConfigError(f"'{out}' already holds a finished run; choose another --out or pass --overwrite")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
 
 
 def _sumo_version() -> str:
@@ -153,37 +143,46 @@ def evaluate(config: EvalConfig, out_dir: str | Path, progress: bool = True, ove
     if config.checkpoint is not None:
         return _evaluate_learners(config, out_dir, progress, overwrite, factory)
     scenario = config.scenario.build()  # files are checked before anything is written
-    out = prepare_out_dir(out_dir, overwrite)
     controller = make_controller(config)
-    env = factory.env(scenario, config.env, work_dir=out / "sumo")
-    if hasattr(controller, "prepare"):
-        controller.prepare(env)
-    run_config = {
-        "controller": config.name,
-        "controller_settings": {k: v for k, v in vars(controller).items() if not k.startswith("_") and k != "rng"},
-        "env": config.env.to_dict(),
-        "scenario": env.scenario.describe(),
-        "eval": config.to_dict(),
-        **_provenance(),
-    }
-    return run_episode(
-        env, lambda _obs: controller.act(env), config.name, out, run_config, config.env.seed, progress, lambda: controller.reset(env)
-    )
+    with run_folder(out_dir, "evaluation", overwrite) as out:
+        env = factory.env(scenario, config.env, work_dir=out / "sumo")
+        if hasattr(controller, "prepare"):
+            controller.prepare(env)
+        run_config = {
+            "controller": config.name,
+            "controller_settings": {k: v for k, v in vars(controller).items() if not k.startswith("_") and k != "rng"},
+            "env": config.env.to_dict(),
+            "scenario": env.scenario.describe(),
+            "eval": config.to_dict(),
+            **_provenance(),
+        }
+        return run_episode(
+            env, lambda _obs: controller.act(env), config.name, out, run_config, config.env.seed, progress, lambda: controller.reset(env)
+        )
 
 
 def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, overwrite: bool, factory: EnvFactory) -> dict[str, Any]:
     """Greedy evaluation of the learners of ``config.checkpoint``: no exploration, dropout off."""
-    import numpy as np
-
     # torch and SB3 only when learners are evaluated
-    from sb3_tsc.learners import BatchedGreedy, SharedGreedy
-    from sb3_tsc.runner.checkpoint import load_learners, load_runner_state, resolve_checkpoint
+    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
 
     ckpt = resolve_checkpoint(config.checkpoint)
     state = load_runner_state(ckpt)
     train_cfg = TrainConfig.from_dict(state["config"])
     scenario = config.scenario.build()  # files are checked before anything is written
-    out = prepare_out_dir(out_dir, overwrite)
+    if Path(out_dir).resolve() in (ckpt.resolve(), *ckpt.resolve().parents):
+        raise OutputError(f"the checkpoint '{ckpt}' lies inside --out '{out_dir}'; write the evaluation into another folder")
+    with run_folder(out_dir, "evaluation", overwrite) as out:
+        return _run_learners(config, ckpt, state, train_cfg, scenario, out, progress, factory)
+
+
+def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_cfg: TrainConfig, scenario: Any, out: Path, progress: bool, factory: EnvFactory) -> dict[str, Any]:
+    """The evaluation episode of :func:`_evaluate_learners`, in its claimed folder ``out``."""
+    import numpy as np
+
+    from sb3_tsc.learners import BatchedGreedy, SharedGreedy
+    from sb3_tsc.runner.checkpoint import load_learners
+
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
     agents = list(env.unwrapped.possible_agents)
     saved = sorted(p.stem for p in (ckpt / "learners").glob("*.zip"))

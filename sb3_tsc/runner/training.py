@@ -10,6 +10,7 @@ and ``sumo/``; a killed run resumes from its last complete episode.
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +24,7 @@ from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.folders import run_folder
 from sb3_tsc.runner.lockstep import LearnerFactory, train_lockstep
 from sb3_tsc.runner.shared import train_shared
 from sb3_tsc.scenario import ScenarioConfig
@@ -36,6 +38,9 @@ def prepare_run(run_dir: Path, config: TrainConfig | None, resume: bool, episode
             raise ConfigError(f"'{run_dir}' has no checkpoint to resume; train into it first (without --resume)")
         state = load_runner_state(checkpoint)
         saved = TrainConfig.from_dict(state["config"])
+        done = int(state["episodes_done"])
+        if episodes is not None and episodes < done:
+            raise ConfigError(f"'{run_dir}' has trained {done} episodes already; give --episodes {done} or more to extend it")
         if episodes is not None and episodes != saved.episodes:
             saved = saved.with_overrides(episodes=episodes)  # resuming may extend a run
         return saved, state, checkpoint
@@ -86,10 +91,17 @@ def train(
     run_dir = Path(run_dir)
     if isinstance(scenario, ScenarioConfig) and config is not None:
         config, scenario = replace(config, scenario=scenario), None
-    config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
-    th.set_num_threads(config.torch_threads)
-    write_json(run_dir / "config.json", {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps})
-    run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
-    if config.learners == SHARED:
-        return train_shared(run)
-    return train_lockstep(run, learner_factory)
+    if not resume and config is None:
+        raise ConfigError("no training configuration given")
+    if resume and latest_checkpoint(run_dir) is None:
+        raise ConfigError(f"'{run_dir}' has no checkpoint to resume; train into it first (without --resume)")
+    with run_folder(run_dir, "training", resume=resume):
+        config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
+        th.set_num_threads(config.torch_threads)
+        saved = {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps}
+        if not (run_dir / "config.json").is_file() or json.loads((run_dir / "config.json").read_text()) != saved:
+            write_json(run_dir / "config.json", saved)  # a resume rewrites it only when it extends the run
+        run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
+        if config.learners == SHARED:
+            return train_shared(run)
+        return train_lockstep(run, learner_factory)

@@ -23,7 +23,8 @@ from sb3_tsc.env.simulation import libsumo_running
 from sb3_tsc.learners import BatchedGreedy, SharedGreedy
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
-from sb3_tsc.runner.evaluation import prepare_out_dir, run_episode
+from sb3_tsc.runner.evaluation import run_episode
+from sb3_tsc.runner.folders import run_folder
 
 VALIDATION_KEYS = {"mean_avg_delay_s": "val_avg_delay_s", "trip_delay_s": "val_trip_delay_s", "mean_queue_veh": "val_queue_veh", "throughput_veh_h": "val_throughput_veh_h"}
 
@@ -64,12 +65,12 @@ class Validator:
         # libsumo allows one simulation per process: beside a live one, validate through TraCI
         backend = "traci" if libsumo_running() else config.env.backend
         env_config = replace(config.env, seed=config.validation_seed, backend=backend)
-        out = prepare_out_dir(self.run_dir / "validation" / f"episode-{episodes_done:04d}", overwrite=True)
-        env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
-        agents = list(env.unwrapped.possible_agents)
-        greedy = SharedGreedy(learners[SHARED], agents).act if config.learners == SHARED else BatchedGreedy(learners).act
-        run_config = {"validation_after_episodes": episodes_done, "train": config.to_dict(), "env": env_config.to_dict()}
-        summary = run_episode(env, greedy, "validation", out, run_config, env_config.seed, progress=False)
+        with run_folder(self.run_dir / "validation" / f"episode-{episodes_done:04d}", "evaluation", overwrite=True) as out:
+            env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
+            agents = list(env.unwrapped.possible_agents)
+            greedy = SharedGreedy(learners[SHARED], agents).act if config.learners == SHARED else BatchedGreedy(learners).act
+            run_config = {"validation_after_episodes": episodes_done, "train": config.to_dict(), "env": env_config.to_dict()}
+            summary = run_episode(env, greedy, "validation", out, run_config, env_config.seed, progress=False)
         return {column: float(summary[key]) for key, column in VALIDATION_KEYS.items()}
 
     def record(self, values: dict[str, float], episodes_done: int) -> bool:
