@@ -59,15 +59,16 @@ def _positive(kind: type):
     return parse
 
 
-def _add_episode_args(p: argparse.ArgumentParser, default_seconds: str) -> None:
+def _add_episode_args(p: argparse.ArgumentParser, default_seconds: str, default_demand: str = SCENARIO.demand, overwrite: bool = True) -> None:
     e = p.add_argument_group("episode")
     e.add_argument("--seconds", type=_positive(float), help=f"episode length in simulated s (default {default_seconds})")
     e.add_argument("--seed", type=int, help=f"seed (default {ENV.seed})")
-    e.add_argument("--demand", help=f"built-in grid demand schedule: train or test (default {SCENARIO.demand})")
+    e.add_argument("--demand", help=f"built-in grid demand schedule: train or test (default {default_demand})")
     e.add_argument("--max-green-s", type=float, help=f"maximum green (default {TIMING.max_green_s:g})")
     e.add_argument("--no-progress", action="store_true", help="no progress bar")
     e.add_argument("--out", help="run folder (default runs/<command>-<time>)")
-    e.add_argument("--overwrite", action="store_true", help="allow writing over a finished run in --out")
+    if overwrite:  # trainings are continued (--resume), never replaced
+        e.add_argument("--overwrite", action="store_true", help="replace a finished run (or one of another kind) in --out; the old one comes back if the new run fails")
 
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
@@ -351,7 +352,7 @@ def make_parser() -> argparse.ArgumentParser:
         help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from the config: {TRAIN.validation_every}, never)",
     )
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
-    _add_episode_args(tr, default_seconds="from the config")
+    _add_episode_args(tr, default_seconds=f"from the config: {TRAIN.env.episode_s:g}", default_demand=f"from the config: {TRAIN.train_demand}", overwrite=False)
     _add_scenario_args(tr)
     tr.set_defaults(func=cmd_train)
 

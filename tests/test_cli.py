@@ -99,6 +99,7 @@ BAD_INPUTS = [
     (["train", "--max-green-s", "nan", "--episodes", "1"], "max_green_s=nan is not a finite number"),
     (["evaluate", "--seed", "-1"], "seed=-1 is outside"),
     (["train", "--seed", "-3", "--episodes", "1"], "seed=-3 is outside"),
+    (["train", "--agent-id", "--episodes", "1"], "is for shared learners"),
     (["frobnicate"], "invalid choice"),
     (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
     (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),

@@ -101,6 +101,8 @@ class TrainConfig:
         check_setting_types(self, "training")
         if not 0 <= self.seed < 2**32:
             raise ConfigError(f"seed={self.seed} is outside 0..{2**32 - 1}; give a non-negative seed")
+        if self.agent_id_feature and self.learners != "shared":
+            raise ConfigError("agent_id_feature (--agent-id) is for shared learners; add --learners shared or drop it")
         if isinstance(self.scenario, dict):
             object.__setattr__(self, "scenario", ScenarioConfig.from_dict(self.scenario))
         if self.scheme not in SCHEMES:
