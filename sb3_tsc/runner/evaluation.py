@@ -72,7 +72,7 @@ def run_episode(
         if progress:
             from tqdm import tqdm
 
-            bar = tqdm(total=base.config.episode_s, initial=base.elapsed_s, unit="sim s", desc=label, leave=False)
+            bar = tqdm(total=base.config.episode_s, initial=base.elapsed_s, unit="sim s", desc=label, leave=False, disable=None)  # None: no bar in a log file
         while base.agents:
             obs, *_rest = env.step(choose(obs))
             recorder.record(base.step_metrics)

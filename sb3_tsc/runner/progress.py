@@ -49,6 +49,7 @@ class EpisodeBar:
                 unit="sim s",
                 desc=f"episode {episode + 1}/{config.episodes}",
                 leave=False,
+                disable=None,  # no bar when the output is not a terminal (a log would fill with redraws)
             )
 
     def update(self, step: Any, exploration_rate: Callable[[], float]) -> None:

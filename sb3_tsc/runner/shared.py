@@ -9,6 +9,7 @@ checkpoints between episodes.
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -165,7 +166,7 @@ def train_shared(run: TrainingRun) -> list[dict[str, Any]]:
     remaining = (config.episodes - run.first_episode) * config.control_steps_per_episode * len(agents)
     try:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=run.checkpoint is None, progress_bar=run.progress)
+            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=run.checkpoint is None, progress_bar=run.progress and sys.stderr.isatty())
     finally:
         logger.close()
         vec.close()
