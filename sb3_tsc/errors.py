@@ -8,6 +8,9 @@ as is and exit with code 2.
 class ConfigError(ValueError):
     """A setting, file or name given by the user is invalid."""
 
+    def __str__(self) -> str:  # one line, even when it quotes a value with line breaks
+        return " ".join(super().__str__().split())
+
 
 class ScenarioError(ConfigError):
     """A network, route or configuration file cannot be used."""
@@ -47,13 +50,20 @@ def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -
     import dataclasses
     import math
     import numbers
+    import os
 
     for f in dataclasses.fields(config):
         kinds = {part.strip() for part in str(f.type).split("|")}
         value = getattr(config, f.name)
         if value is None and "None" in kinds:
             continue
-        if "bool" in kinds:
+        if any(k.endswith(("Config", "Timing")) for k in kinds):  # a nested table of settings
+            if not dataclasses.is_dataclass(value) or isinstance(value, type):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a table of settings; write [{f.name}] with its keys, or leave it out")
+        elif "str" in kinds:
+            if not isinstance(value, (str, os.PathLike)):  # a path stands for its text
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not text; write e.g. {f.name} = {f.default!r}")
+        elif "bool" in kinds:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not true or false; write true or false (no quotes)")
         elif any(k.startswith("tuple[") for k in kinds):

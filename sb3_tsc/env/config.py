@@ -108,6 +108,6 @@ class EnvConfig:
         if isinstance(timing, dict):
             reject_unknown_keys(SignalTiming.__dataclass_fields__, timing, "timing")
             timing = SignalTiming(**timing)
-        if "sumo_args" in data:
+        if isinstance(data.get("sumo_args"), list):  # anything else is refused in __post_init__
             data["sumo_args"] = tuple(data["sumo_args"])
         return cls(timing=timing, **data)

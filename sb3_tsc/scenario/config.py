@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
 from sb3_tsc.scenario.inputs import FileScenario, GridScenario, sumocfg_times
@@ -42,8 +44,11 @@ class ScenarioConfig:
     sumocfg: str | None = None
 
     def __post_init__(self) -> None:
+        check_setting_types(self, "scenario")
         object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
         if self.probabilities is not None:
+            if not all(isinstance(p, numbers.Real) and not isinstance(p, bool) and math.isfinite(p) for p in self.probabilities):
+                raise ConfigError(f"scenario setting probabilities={list(self.probabilities)!r} holds a value that is not a number; give probabilities in [0, 1]")
             object.__setattr__(self, "probabilities", tuple(float(p) for p in self.probabilities))
         if self.routes and not (self.net or self.sumocfg):
             raise ConfigError("--routes needs --net; give the network the routes belong to")
