@@ -229,3 +229,9 @@ def test_train_and_evaluate_on_a_sumocfg(tmp_path, own_sumocfg):
     assert proc.returncode == 2 and "--controller" in proc.stderr and not (tmp_path / "x").exists()
     proc = run_cli("train", "--resume", str(run), "--warmup-s", "50")
     assert proc.returncode == 2 and "--warmup-s" in proc.stderr
+
+
+def test_the_bad_input_table_lists_every_tested_case():
+    table = (ROOT / "docs" / "bad-input.md").read_text()
+    for args, message in BAD_INPUTS:
+        assert f"| `run.py {' '.join(args)}` | `{message}` |" in table, args
