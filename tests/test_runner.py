@@ -270,3 +270,23 @@ def test_toml_values_of_the_wrong_type_are_refused_before_anything_runs(tmp_path
     with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("(", r"\(")):
         TrainConfig.from_dict(merged(base, change))
     assert TrainConfig.from_dict(base).learner.max_grad_norm == 10.0
+
+
+def test_damaged_checkpoints_are_one_line_errors(tmp_path):
+    import shutil
+
+    from sb3_tsc.errors import CheckpointError
+
+    good = tmp_path / "good"
+    train(config(episodes=1), good, progress=False, echo=False, factory=FAKE)
+    for damage, message in (("runner_state.pkl", "runner_state.pkl' cannot be read"), ("learners/a.zip", "learner file")):
+        run = tmp_path / damage.replace("/", "-")
+        shutil.copytree(good, run)
+        target = latest_checkpoint(run) / damage
+        target.write_bytes(target.read_bytes()[: len(target.read_bytes()) // 3])  # truncated, as by a full disk
+        with pytest.raises(CheckpointError, match=message) as caught:
+            if damage == "runner_state.pkl":
+                train(None, run, resume=True, episodes=2, progress=False, echo=False, factory=FAKE)
+            else:
+                evaluate(checkpoint_config(run, env={"episode_s": 350.0}), tmp_path / f"eval-{run.name}", progress=False, factory=FAKE)
+        assert "\n" not in str(caught.value)

@@ -12,13 +12,14 @@ import os
 import pickle
 import random
 import shutil
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
 
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.errors import CheckpointError, ConfigError
 from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv
 from sb3_tsc.metrics import atomic_write_text
 
@@ -90,9 +91,20 @@ def resolve_checkpoint(path: str | Path) -> Path:
     raise ConfigError(f"no checkpoint found in '{path}'; give a training run folder (it holds checkpoints/LATEST)")
 
 
+# what a truncated or foreign file raises when unpickled or unzipped
+_UNREADABLE = (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError, KeyError, ValueError, RuntimeError, zipfile.BadZipFile, OSError)
+
+
 def load_runner_state(checkpoint: Path) -> dict[str, Any]:
-    with (Path(checkpoint) / "runner_state.pkl").open("rb") as f:
-        return pickle.load(f)
+    path = Path(checkpoint) / "runner_state.pkl"
+    try:
+        with path.open("rb") as f:
+            state = pickle.load(f)
+    except _UNREADABLE as exc:
+        raise CheckpointError(f"'{path}' cannot be read ({type(exc).__name__}: {exc}); resume from an earlier checkpoints/episode-NNNN or train again") from None
+    if not isinstance(state, dict) or "config" not in state:
+        raise CheckpointError(f"'{path}' is not a runner state of sb3-tsc; give a checkpoint folder written by train")
+    return state
 
 
 def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buffers: bool = True) -> dict[str, PrioritizedDQN]:
@@ -108,11 +120,18 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
         try:
             model = PrioritizedDQN.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
         except ValueError as exc:  # SB3 refuses spaces that differ from the saved ones
-            raise ConfigError(f"learner '{name}' of checkpoint '{checkpoint}' does not fit this scenario ({exc}); use the scenario it was trained on") from None
+            if "spaces do not match" in str(exc).lower():
+                raise CheckpointError(f"learner '{name}' of checkpoint '{checkpoint}' does not fit this scenario ({exc}); use the scenario it was trained on") from None
+            raise CheckpointError(f"learner file '{path}' cannot be read ({exc}); resume from an earlier checkpoint or train again") from None
+        except _UNREADABLE as exc:
+            raise CheckpointError(f"learner file '{path}' cannot be read ({type(exc).__name__}: {exc}); resume from an earlier checkpoint or train again") from None
         model.set_logger(Logger(folder=None, output_formats=[]))
         buffer = Path(checkpoint) / "buffers" / f"{name}.pkl"
         if load_buffers and buffer.is_file():
-            model.load_replay_buffer(buffer)
+            try:
+                model.load_replay_buffer(buffer)
+            except _UNREADABLE as exc:
+                raise CheckpointError(f"replay buffer '{buffer}' cannot be read ({type(exc).__name__}: {exc}); resume from an earlier checkpoint") from None
         model.policy.set_training_mode(False)
         if name in space_states:
             model.action_space.np_random.bit_generator.state = space_states[name]
