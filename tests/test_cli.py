@@ -235,3 +235,15 @@ def test_the_bad_input_table_lists_every_tested_case():
     table = (ROOT / "docs" / "bad-input.md").read_text()
     for args, message in BAD_INPUTS:
         assert f"| `run.py {' '.join(args)}` | `{message}` |" in table, args
+
+
+def test_gui_without_a_display_is_one_line(tmp_path):
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "experiments" / "run.py"), "evaluate", "--gui", "--seconds", "400", "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "needs a display" in lines[0], proc.stderr

@@ -10,6 +10,8 @@ supports any number of simulations, and ``sumo-gui``.
 from __future__ import annotations
 
 import itertools
+import os
+import sys
 import weakref
 from typing import Any
 
@@ -58,6 +60,8 @@ class Simulation:
         global _libsumo_owner
         if self.running:
             self.close()
+        if self.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise ConfigError("--gui needs a display and none is set (DISPLAY is empty); run on a desktop, forward X (ssh -X), or drop --gui")
         binary = find_binary("sumo-gui" if self.gui else "sumo")
         if self.backend == "libsumo":
             owner = _libsumo_owner() if _libsumo_owner is not None else None
