@@ -315,6 +315,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     runs = plan_runs(args.experiments, scale, plan)
     where = "Ray" if args.executor == "ray" else "local"
     print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} {where} worker(s), into {out}", flush=True)
+    idle = _never_learning(runs, out)
+    if idle:
+        print(f"note: at this scale {idle} of the trainings never start learning (learning_starts not reached): their learners keep "
+              "their initial weights, so the schemes give the same numbers; this scale checks the pipeline", flush=True)  # fmt: skip
     status = execute(runs, out, CONFIGS, workers=args.workers, executor=args.executor, address=args.address)
     failed = [k for k, v in status.items() if not v.startswith(("finished", "skipped (finished)"))]
     written = write_reports(args.experiments, out, scale, plan)
@@ -324,6 +328,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         print(f"{len(failed)} run(s) did not finish: {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
+
+
+def _never_learning(runs: list, out: Path) -> int:
+    """How many training runs of a run set end before their learners' ``learning_starts``."""
+    from sb3_tsc.reproduce.executor import run_config
+
+    idle = 0
+    for run in runs:
+        if run.kind == "train":
+            config = run_config(run, out, CONFIGS)
+            idle += config.learner.learning_starts >= config.episodes * config.control_steps_per_episode
+    return idle
 
 
 def make_parser() -> argparse.ArgumentParser:

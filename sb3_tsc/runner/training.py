@@ -101,6 +101,13 @@ def train(
         saved = {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps}
         if not (run_dir / "config.json").is_file() or json.loads((run_dir / "config.json").read_text()) != saved:
             write_json(run_dir / "config.json", saved)  # a resume rewrites it only when it extends the run
+        total_steps = config.episodes * config.control_steps_per_episode
+        if echo and config.learner.learning_starts >= total_steps:
+            print(
+                f"note: learning never starts in this run (learning_starts {config.learner.learning_starts} >= its {total_steps} control steps); "
+                "the learners keep their initial weights: train longer or lower learner.learning_starts",
+                flush=True,
+            )
         run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
         if config.learners == SHARED:
             return train_shared(run)
