@@ -101,3 +101,15 @@ def test_the_runs_needing_a_rerun_run_again(tmp_path):
     (tmp_path / train.key / "run.json").unlink()  # the training is to run again
     schedule = Schedule([train, test], tmp_path, echo=False, configs_dir=CONFIGS)
     assert set(schedule.pending) == {train.key, test.key}
+
+
+def test_an_evaluation_whose_activations_are_not_on_disk_runs_again(tmp_path):
+    """The t-SNE evaluations' activations are not committed: in a fresh clone they run again."""
+    from sb3_tsc.reproduce.executor import run_status
+
+    run = RunSpec("tsne/s2r2l", "evaluate", {"checkpoint": "t/train", "seconds": 600.0, "seed": 0, "record_activations": True})
+    (tmp_path / run.key).mkdir(parents=True)
+    (tmp_path / run.key / "run.json").write_text(json.dumps({"status": "finished", "kind": "evaluate", "params": run.params}))
+    assert run_status(tmp_path, run) is None
+    (tmp_path / run.key / "activations.npz").write_bytes(b"")
+    assert run_status(tmp_path, run) == "finished"

@@ -42,6 +42,8 @@ def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str
         raise ConfigError(f"'{marker.parent}' holds a run with other settings; choose another --out or remove it")
     if run.kind == "network" and not all((marker.parent / f).is_file() for f in NETWORK_FILES):
         return None  # generated inputs are not kept in the repository: made again (deterministic)
+    if run.params.get("record_activations") and not (marker.parent / "activations.npz").is_file():
+        return None  # the activations are not kept in the repository either: evaluated again
     if data.get("status") == FINISHED and run.kind == "train" and configs_dir is not None:
         saved = json.loads((marker.parent / "config.json").read_text())["train"]
         expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
