@@ -247,3 +247,12 @@ def test_gui_without_a_display_is_one_line(tmp_path):
     )  # fmt: skip
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "needs a display" in lines[0], proc.stderr
+
+
+@pytest.mark.parametrize("backend", ["libsumo", "traci"])
+def test_sumo_refusing_to_start_gives_its_own_reason(tmp_path, grid_net, backend):
+    routes = tmp_path / "ghost.rou.xml"
+    routes.write_text('<routes><vehicle id="v" type="ghost" depart="0"><route edges="In11_X11 X11_X21"/></vehicle></routes>')
+    proc = run_cli("evaluate", "--net", str(grid_net), "--routes", str(routes), "--backend", backend, "--seconds", "400", "--out", str(tmp_path / "o"), "--no-progress")
+    last = proc.stderr.strip().splitlines()[-1]
+    assert proc.returncode == 2 and last.startswith("run.py: error: SUMO could not start") and "'ghost'" in last and "is not known" in last, proc.stderr

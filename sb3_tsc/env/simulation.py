@@ -13,6 +13,7 @@ import itertools
 import os
 import sys
 import weakref
+from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError, ScenarioError
@@ -80,13 +81,24 @@ class Simulation:
             self.api = libsumo
             _libsumo_owner = weakref.ref(self)
         else:
+            import contextlib
+            import io
+            import tempfile
+
             import traci
 
             self._label = f"sb3_tsc_{next(_labels)}"
-            try:
-                traci.start([binary, *args], label=self._label)
-            except Exception as exc:
-                raise ScenarioError(f"SUMO could not start: {_one_line(exc)}") from None
+            # SUMO runs in its own process: its error goes to its stderr, so keep a copy to quote
+            # (and keep TraCI's connection retries off the user's screen)
+            with tempfile.TemporaryDirectory(prefix="sb3_tsc_sumo_") as folder:
+                error_log = Path(folder) / "errors.txt"
+                logged = args if "--error-log" in args else [*args, "--error-log", str(error_log)]
+                try:
+                    with contextlib.redirect_stdout(io.StringIO()):
+                        traci.start([binary, *logged], label=self._label)
+                except Exception as exc:
+                    cause = _sumo_error(error_log, wait_s=2.0) or _one_line(exc)
+                    raise ScenarioError(f"SUMO could not start: {cause}") from None
             self.api = traci.getConnection(self._label)
         return self.api
 
@@ -108,6 +120,21 @@ class Simulation:
             self.close()
         except Exception:
             pass
+
+
+def _sumo_error(error_log: Path, wait_s: float = 0.0) -> str | None:
+    """SUMO's own error lines from its ``--error-log``, as one line (None if it wrote none);
+    waits up to ``wait_s`` for SUMO, which may still be quitting, to write them."""
+    import time
+
+    deadline = time.monotonic() + wait_s
+    while not (error_log.is_file() and "Error:" in error_log.read_text(errors="replace")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    if not error_log.is_file():
+        return None
+    lines = [line.strip() for line in error_log.read_text(errors="replace").splitlines()]
+    errors = [line.removeprefix("Error: ") for line in lines if line.startswith("Error:")]
+    return " ".join(errors) or None
 
 
 def _one_line(exc: BaseException) -> str:
