@@ -108,3 +108,14 @@ class FakeSignalEnv(ParallelEnv):
             )
             self.tripinfo_file.parent.mkdir(parents=True, exist_ok=True)
             self.tripinfo_file.write_text(f"<tripinfos>{trips}</tripinfos>")
+
+
+class DyingSignalEnv(FakeSignalEnv):
+    """Its process dies at the fourth control step, as a worker killed by the system would."""
+
+    def step(self, actions: dict[str, int]):
+        if self.steps == 3:
+            import os
+
+            os._exit(9)
+        return super().step(actions)

@@ -290,3 +290,13 @@ def test_damaged_checkpoints_are_one_line_errors(tmp_path):
             else:
                 evaluate(checkpoint_config(run, env={"episode_s": 350.0}), tmp_path / f"eval-{run.name}", progress=False, factory=FAKE)
         assert "\n" not in str(caught.value)
+
+
+def test_a_simulation_worker_dying_is_one_line(tmp_path):
+    from fake_env import DyingSignalEnv
+
+    from sb3_tsc.errors import WorkerError
+
+    dying = EnvFactory(env_class=DyingSignalEnv, warmup_controller=None)
+    with pytest.raises(WorkerError, match=r"simulation worker \d exited unexpectedly \(exit code 9\).*train --resume"):
+        train(config(episodes=2, sim_workers=2), tmp_path / "run", progress=False, echo=False, factory=dying)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from sb3_tsc.errors import EpisodeError
+from sb3_tsc.errors import WorkerError
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.simulations import SimStep, stack_reset, stack_step
@@ -94,10 +94,14 @@ class WorkerSimulations:
     def _receive(self, k: int) -> Any:
         try:
             status, payload = self._conns[k].recv()
-        except EOFError:
-            raise EpisodeError(f"simulation worker {k} exited unexpectedly (exit code {self._procs[k].exitcode})") from None
+        except (EOFError, OSError):
+            self._procs[k].join(timeout=5.0)
+            raise WorkerError(
+                f"simulation worker {k} exited unexpectedly (exit code {self._procs[k].exitcode}); "
+                "the run's last complete episode is kept: continue with train --resume"
+            ) from None
         if status == "error":
-            raise EpisodeError(f"simulation worker {k} failed: {payload}")
+            raise WorkerError(f"simulation worker {k} failed: {payload}; the run's last complete episode is kept: fix the cause, then train --resume")
         return payload
 
     def reset(self, episodes: list[int]) -> list[dict[str, np.ndarray]]:
