@@ -347,9 +347,9 @@ def make_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
 
     mj = sub.add_parser("main", help="the main job: short S2R2L training, then S2R2L vs Max Pressure on the test demand")
-    mj.add_argument("--seed", type=int, default=0)
+    mj.add_argument("--seed", type=int, default=0, help="seed of the training and of the test episode (default 0)")
     mj.add_argument("--out", help="folder (default runs/main-<time>)")
-    mj.add_argument("--no-progress", action="store_true")
+    mj.add_argument("--no-progress", action="store_true", help="no progress bars (one line per episode still)")
     mj.set_defaults(func=cmd_main)
 
     tr = sub.add_parser("train", help="train learners (one per agent, or shared) on the built-in grid")

@@ -256,3 +256,20 @@ def test_sumo_refusing_to_start_gives_its_own_reason(tmp_path, grid_net, backend
     proc = run_cli("evaluate", "--net", str(grid_net), "--routes", str(routes), "--backend", backend, "--seconds", "400", "--out", str(tmp_path / "o"), "--no-progress")
     last = proc.stderr.strip().splitlines()[-1]
     assert proc.returncode == 2 and last.startswith("run.py: error: SUMO could not start") and "'ghost'" in last and "is not known" in last, proc.stderr
+
+
+def test_every_option_has_help():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("run_for_help", ROOT / "experiments" / "run.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    parser = module.make_parser()
+    missing = [
+        (name, action.option_strings)
+        for group in parser._subparsers._group_actions
+        for name, sub in group.choices.items()
+        for action in sub._actions
+        if action.option_strings and not action.help
+    ]
+    assert missing == []
