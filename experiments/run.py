@@ -237,7 +237,11 @@ def cmd_train(args: argparse.Namespace) -> int:
         out = Path(args.resume)
         if args.out and Path(args.out) != out:
             raise ConfigError("--resume continues the run in its own folder; drop --out")
-        stray = sorted({**_scenario_options(args), **_env_changes(args)})
+        own = {"scheme": args.scheme, "self_weight": args.self_weight, "learners": args.learners, "sim_workers": args.sim_workers,
+               "validation_every": args.validation_every, "seed": args.seed, "agent_id": args.agent_id or None,
+               "save_replay_buffers": args.save_replay_buffers or None,
+               "config": args.config if args.config != str(DEFAULT_CONFIG) else None}  # fmt: skip
+        stray = sorted({**_scenario_options(args), **_env_changes(args), **_given(**own)})
         if stray:
             raise ConfigError(f"--resume continues the run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in stray)}")
         summaries = train(None, out, resume=True, progress=not args.no_progress, episodes=args.episodes)
@@ -246,6 +250,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         out = Path(args.out) if args.out else _default_out(f"train-{config.scheme}")
         summaries = train(config, out, progress=not args.no_progress)
     print(f"trained {len(summaries)} episode(s); run folder: {out}")
+    if args.resume and not summaries:
+        print("the run had trained all its episodes already; give --episodes N (more than it has) to extend it")
     print(f"evaluate it:  python experiments/run.py evaluate --checkpoint {out}")
     print(f"watch it:     tensorboard --logdir {out.parent}")
     return 0

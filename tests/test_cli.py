@@ -273,3 +273,10 @@ def test_every_option_has_help():
         if action.option_strings and not action.help
     ]
     assert missing == []
+
+
+def test_resume_refuses_the_training_options_it_would_ignore(tmp_path):
+    for option in (["--scheme", "idql"], ["--sim-workers", "2"], ["--seed", "3"], ["--self-weight", "4"]):
+        proc = run_cli("train", "--resume", str(tmp_path / "run"), *option)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and f"drop {option[0]}" in lines[0], proc.stderr
