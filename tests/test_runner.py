@@ -300,3 +300,15 @@ def test_a_simulation_worker_dying_is_one_line(tmp_path):
     dying = EnvFactory(env_class=DyingSignalEnv, warmup_controller=None)
     with pytest.raises(WorkerError, match=r"simulation worker \d exited unexpectedly \(exit code 9\).*train --resume"):
         train(config(episodes=2, sim_workers=2), tmp_path / "run", progress=False, echo=False, factory=dying)
+
+
+def test_a_row_cut_short_in_episodes_csv_is_dropped_on_resume(tmp_path):
+    from sb3_tsc.runner.logging import RunLogger
+
+    run = tmp_path / "run"
+    train(config(episodes=2), run, progress=False, echo=False, factory=FAKE)
+    text = (run / "episodes.csv").read_text()
+    header, first, second = text.splitlines()[:3]
+    (run / "episodes.csv").write_text(f"{header}\n{first}\n{second[:3]}")  # killed while the last row was written
+    RunLogger(run, first_episode=2).close()
+    assert (run / "episodes.csv").read_text().splitlines() == [header, first]

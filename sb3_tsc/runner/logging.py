@@ -74,7 +74,8 @@ class RunLogger:
         rows: list[dict[str, str]] = []
         if self.csv_path.is_file():
             with self.csv_path.open() as f:
-                rows = [r for r in csv.DictReader(f) if int(r["episode"]) < first_episode]
+                # a row cut short by a kill while it was appended lacks its last columns: dropped
+                rows = [r for r in csv.DictReader(f) if None not in r.values() and r["episode"].isdigit() and int(r["episode"]) < first_episode]
         text = io.StringIO()
         writer = csv.DictWriter(text, fieldnames=EPISODE_COLUMNS, restval="", extrasaction="ignore")
         writer.writeheader()
