@@ -312,3 +312,36 @@ def test_a_row_cut_short_in_episodes_csv_is_dropped_on_resume(tmp_path):
     (run / "episodes.csv").write_text(f"{header}\n{first}\n{second[:3]}")  # killed while the last row was written
     RunLogger(run, first_episode=2).close()
     assert (run / "episodes.csv").read_text().splitlines() == [header, first]
+
+
+def test_an_episode_trained_again_after_a_kill_is_plotted_once(tmp_path, monkeypatch):
+    """Killed while its checkpoint was written, an episode is trained again on resume: its
+    TensorBoard point is written after the checkpoint, so it appears once."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    import sb3_tsc.runner.lockstep as lockstep_module
+    from sb3_tsc.runner.logging import EPISODE_TAGS
+
+    real_save = lockstep_module.save_checkpoint
+    calls = []
+
+    def dying_save(run_dir, episodes_done, *args, **kwargs):
+        calls.append(episodes_done)
+        if episodes_done == 2 and calls.count(2) == 1:
+            raise KeyboardInterrupt  # the kill, inside the checkpoint write
+        return real_save(run_dir, episodes_done, *args, **kwargs)
+
+    monkeypatch.setattr(lockstep_module, "save_checkpoint", dying_save)
+    run = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        train(config(episodes=3), run, progress=False, echo=False, factory=FAKE)
+    train(None, run, resume=True, progress=False, echo=False, factory=FAKE)
+    tag = next(iter(EPISODE_TAGS.values()))
+    steps = []
+    for events in sorted((run / "tb").glob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events))
+        acc.Reload()
+        if tag in acc.Tags()["scalars"]:
+            steps += [e.step for e in acc.Scalars(tag)]
+    assert sorted(steps) == [0, 1, 2]
+    assert [r["episode"] for r in rows(run)] == ["0", "1", "2"]

@@ -136,6 +136,8 @@ class Lockstep:
             "best_validation": self.validator.best,
         }
         saved = save_checkpoint(self.run_dir, episodes_done, models, state, save_buffers=self.config.save_replay_buffers)
+        for summary in summaries:
+            self.logger.episode_scalars(summary)
         if best:
             self.validator.keep_best(saved)
         if echo:

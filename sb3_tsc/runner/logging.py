@@ -93,14 +93,21 @@ class RunLogger:
             w.add_scalar(f"charts/{agent}/per_beta", stats["per_beta"], step)
 
     def episode(self, summary: dict[str, Any]) -> None:
+        """The episode's ``episodes.csv`` row: written before its checkpoint (a resume drops the
+        rows of episodes without one)."""
+        with self.csv_path.open("a", newline="") as f:
+            csv.DictWriter(f, fieldnames=EPISODE_COLUMNS).writerow({k: summary.get(k, "") for k in EPISODE_COLUMNS})
+
+    def episode_scalars(self, summary: dict[str, Any]) -> None:
+        """The episode's TensorBoard points: written after its checkpoint, so an episode a kill
+        makes the run train again is not plotted twice (TensorBoard's purge on resume counts
+        control steps, and these points are plotted by episode)."""
         for key, tag in EPISODE_TAGS.items():
             self.writer.add_scalar(tag, summary[key], summary["episode"])
         for key, tag in VALIDATION_TAGS.items():
             if key in summary:
                 self.writer.add_scalar(tag, summary[key], summary["episode"])
         self.writer.flush()
-        with self.csv_path.open("a", newline="") as f:
-            csv.DictWriter(f, fieldnames=EPISODE_COLUMNS).writerow({k: summary.get(k, "") for k in EPISODE_COLUMNS})
 
     def close(self) -> None:
         self.writer.close()

@@ -147,6 +147,7 @@ class EpisodeCallback(BaseCallback):
         state = {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), "mode": SHARED, "agents": self.agents}
         state["best_validation"] = self.validator.best
         saved = save_checkpoint(self.run_dir, episodes_done, {SHARED: self.model}, state, save_buffers=self.config.save_replay_buffers)
+        self.run_logger.episode_scalars(summary)
         if best:
             self.validator.keep_best(saved)
         self.summaries.append(summary)
