@@ -343,7 +343,10 @@ def _never_learning(runs: list, out: Path) -> int:
     idle = 0
     for run in runs:
         if run.kind == "train":
-            config = run_config(run, out, CONFIGS)
+            try:
+                config = run_config(run, out, CONFIGS)
+            except ConfigError:
+                continue  # the run itself fails and is reported with the others
             idle += config.learner.learning_starts >= config.episodes * config.control_steps_per_episode
     return idle
 

@@ -58,7 +58,8 @@ def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -
         if value is None and "None" in kinds:
             continue
         if any(k.endswith(("Config", "Timing")) for k in kinds):  # a nested table of settings
-            if not dataclasses.is_dataclass(value) or isinstance(value, type):
+            # a dict is a table read from a file, built into its dataclass by the caller
+            if not isinstance(value, dict) and (not dataclasses.is_dataclass(value) or isinstance(value, type)):
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not a table of settings; write [{f.name}] with its keys, or leave it out")
         elif "str" in kinds:
             if not isinstance(value, (str, os.PathLike)):  # a path stands for its text

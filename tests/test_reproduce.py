@@ -66,8 +66,8 @@ def test_all_is_ordered_and_deduplicated(plan):
     keys = [r.key for r in runs]
     # 80 of section 5.6 (random and fixed time beside MP, in the max-green study too), 24 of the calibration,
     # Max Pressure on lanes beside the test baselines (3 seeds), 3 baselines x 3 seeds on the validation episodes,
-    # and 4 generated networks x 3 seeds x (their inputs + 6 controllers)
-    assert len(keys) == len(set(keys)) == 104 + 3 + 9 + 4 * 3 * 7
+    # and 4 generated networks x 3 seeds x (their inputs + 7 controllers)
+    assert len(keys) == len(set(keys)) == 104 + 3 + 9 + 4 * 3 * 8
     position = {k: i for i, k in enumerate(keys)}
     for run in runs:
         for need in run.needs:

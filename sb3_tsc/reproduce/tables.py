@@ -4,12 +4,15 @@ percentage improvements over Max Pressure (thesis Tables 4 to 6)."""
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
+
+from sb3_tsc.metrics import atomic_write_text
 
 METRICS = [
     ("mean_avg_delay_s", "avg delay (s)"),
@@ -126,11 +129,12 @@ def write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
         for k in row:
             if k not in columns:
                 columns.append(k)
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=columns)
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _cell(row.get(k)) for k in columns})
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=columns)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(row.get(k)) for k in columns})
+    atomic_write_text(path, text.getvalue())
     return path
 
 

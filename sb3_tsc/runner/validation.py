@@ -21,6 +21,7 @@ from typing import Any
 
 from sb3_tsc.env.simulation import libsumo_running
 from sb3_tsc.learners import BatchedGreedy, SharedGreedy
+from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.evaluation import run_episode
@@ -86,7 +87,7 @@ class Validator:
         if tmp.exists():
             shutil.rmtree(tmp)
         shutil.copytree(Path(checkpoint) / "learners", tmp / "learners")
-        (tmp / "best.json").write_text(json.dumps(self.best, indent=2) + "\n")
+        atomic_write_text(tmp / "best.json", json.dumps(self.best, indent=2) + "\n")
         final = self.run_dir / "best"
         if final.exists():
             shutil.rmtree(final)
