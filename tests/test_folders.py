@@ -125,6 +125,21 @@ def test_a_resume_never_shrinks_or_rewrites_a_run(tmp_path, finished_training):
         train(training_config(), run, progress=False, echo=False, factory=FAKE)
 
 
+def test_a_folder_of_other_files_is_never_replaced(tmp_path, evaluation_config):
+    mine = tmp_path / "my-notes"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    for overwrite in (False, True):
+        with pytest.raises(OutputError, match="not a run of sb3-tsc"):
+            evaluate(evaluation_config(), mine, progress=False, overwrite=overwrite, factory=FAKE)
+    assert (mine / "notes.txt").read_text() == "keep me" and [p.name for p in mine.iterdir()] == ["notes.txt"]
+    partial = tmp_path / "partial"  # what an older run that failed early left
+    (partial / "sumo").mkdir(parents=True)
+    assert folder_run(partial) == ("partial", "failed")
+    evaluate(evaluation_config(), partial, progress=False, factory=FAKE)
+    assert folder_run(partial) == ("evaluation", "finished")
+
+
 def test_run_folder_refuses_a_file_and_unknown_state(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(OutputError, match="is a file"):

@@ -23,6 +23,11 @@ from sb3_tsc.metrics import atomic_write_text
 STATE_FILE = "run-state.json"
 KINDS = ("training", "evaluation", "comparison")
 RUNNING, FINISHED, FAILED = "running", "finished", "failed"
+# what runs write into their folders: a folder holding only these is an unfinished run of some kind
+RUN_ARTEFACTS = {
+    STATE_FILE, "run.json", "config.json", "metrics.csv", "summary.json", "activations.npz", "sumo", "tb", "checkpoints",
+    "episodes.csv", "validation", "best", "workers", "comparison.md", "comparison.csv",
+}  # fmt: skip
 
 
 def folder_run(out: str | Path) -> tuple[str | None, str | None]:
@@ -31,7 +36,8 @@ def folder_run(out: str | Path) -> tuple[str | None, str | None]:
     A folder without a state file counts as: a comparison if it has ``comparison.md``, a
     finished evaluation if it has ``summary.json``, a training if it has ``checkpoints/`` or
     ``episodes.csv`` (resumable, so ``running``), an unfinished evaluation if it has
-    ``config.json`` only, and a folder of other files as ``("other", None)``.
+    ``config.json`` only, a folder holding only other run artefacts (``sumo/``, ``run.json``) as
+    ``("partial", "failed")`` (any run may use it), and a folder of other files as ``("other", None)``.
     """
     out = Path(out)
     if not out.is_dir():
@@ -51,9 +57,10 @@ def folder_run(out: str | Path) -> tuple[str | None, str | None]:
         return "training", RUNNING
     if (out / "config.json").is_file():
         return "evaluation", FAILED
-    if any(out.iterdir()):
+    entries = [p.name for p in out.iterdir()]
+    if any(name not in RUN_ARTEFACTS and not name.endswith(".tmp") for name in entries):
         return "other", None
-    return None, None
+    return ("partial", FAILED) if entries else (None, None)
 
 
 def mark(out: Path, kind: str, state: str) -> None:
@@ -86,10 +93,12 @@ def run_folder(out_dir: str | Path, kind: str, overwrite: bool = False, resume: 
     if resume:
         if found != kind:
             raise OutputError(f"'{out}' holds no {kind} run to resume ({found or 'empty'}); give the run's own folder")
+    elif found == "other":  # never moved aside and deleted: they are not a run
+        raise OutputError(f"'{out}' holds files that are not a run of sb3-tsc; choose another (or an empty) --out")
     elif found is not None:
-        taken = found != kind or state == FINISHED or (kind == "training" and found == "training")
+        taken = found not in (kind, "partial") or state == FINISHED or (kind == "training" and found == "training")
         if taken and not overwrite:
-            what = f"a finished {found} run" if state == FINISHED else f"a {found} run" if found != "other" else "other files"
+            what = f"a finished {found} run" if state == FINISHED else f"a {found} run"
             if kind == "training":  # trainings are continued, never replaced
                 hint = "pass --resume to continue it or choose another --out" if found == "training" else "choose another --out"
             else:
