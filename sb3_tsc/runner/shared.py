@@ -9,9 +9,9 @@ checkpoints between episodes.
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import shared_vec_env
 from sb3_tsc.runner.logging import RunLogger
 from sb3_tsc.runner.monitor import episode_summary
-from sb3_tsc.runner.progress import episode_line
+from sb3_tsc.runner.progress import EpisodeBar, episode_line
 from sb3_tsc.runner.validation import Validator
 
 
@@ -84,8 +84,11 @@ class EpisodeCallback(BaseCallback):
         Agent ids (saved in the checkpoint).
     """
 
-    def __init__(self, run: TrainingRun, logger: RunLogger, global_step: int, agents: list[str]) -> None:
+    def __init__(self, run: TrainingRun, logger: RunLogger, global_step: int, agents: list[str], base: Any = None) -> None:
         super().__init__()
+        self.progress = run.progress
+        self.base = base  # the traffic-signal env under the wrappers: its simulated time drives the bar
+        self.bar: EpisodeBar | None = None
         self.config = run.config
         self.run_dir = run.run_dir
         self.run_logger = logger
@@ -111,8 +114,10 @@ class EpisodeCallback(BaseCallback):
         if model.learning_steps != self.learning_steps:
             self.learning_steps = model.learning_steps
             self.run_logger.learner(SHARED, model.stats, model.exploration_rate, self.global_step)
+        self.show_progress()
         summary = episode_summary(self.locals["infos"])
         if summary is not None:
+            self.close_bar()
             model.on_episode_end()
             self.episodes_done += 1
             summary = {**summary, "global_step": self.global_step, "wall_s": time.perf_counter() - self.started}
@@ -128,7 +133,22 @@ class EpisodeCallback(BaseCallback):
         self.finish_pending()
 
     def _on_training_end(self) -> None:
+        self.close_bar()
         self.finish_pending()
+
+    def show_progress(self) -> None:
+        """The episode's bar over simulated seconds, as the lockstep runner shows it."""
+        if not self.progress or self.base is None:
+            return
+        if self.bar is None:
+            self.bar = EpisodeBar(True, self.config, self.episodes_done)
+        step = SimpleNamespace(elapsed_s=self.base.elapsed_s, avg_delay_s=self.base.step_metrics.get("avg_delay_s", 0.0))
+        self.bar.update(step, lambda: self.model.exploration_rate)
+
+    def close_bar(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
 
     def finish_pending(self) -> None:
         """Log and checkpoint the episode that ended on the previous step."""
@@ -163,11 +183,11 @@ def train_shared(run: TrainingRun) -> list[dict[str, Any]]:
     vec = shared_vec_env(stack.top, config.agent_id_feature)
     model, global_step = shared_model(config, vec, len(agents), run.state, run.checkpoint)
     logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
-    callback = EpisodeCallback(run, logger, global_step, agents)
+    callback = EpisodeCallback(run, logger, global_step, agents, stack.base)
     remaining = (config.episodes - run.first_episode) * config.control_steps_per_episode * len(agents)
     try:
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=run.checkpoint is None, progress_bar=run.progress and sys.stderr.isatty())
+            model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=run.checkpoint is None, progress_bar=False)  # the callback shows the episode bar
     finally:
         logger.close()
         vec.close()
