@@ -280,3 +280,14 @@ def test_resume_refuses_the_training_options_it_would_ignore(tmp_path):
         proc = run_cli("train", "--resume", str(tmp_path / "run"), *option)
         lines = proc.stderr.strip().splitlines()
         assert proc.returncode == 2 and len(lines) == 1 and f"drop {option[0]}" in lines[0], proc.stderr
+
+
+def test_help_gives_the_defaults_a_command_uses():
+    text = " ".join(run_cli("train", "--help").stdout.split())
+    assert "(default from the config: train)" in text and "(default from the config: 20000)" in text
+    assert "--overwrite" not in text  # trainings are continued, never replaced
+
+
+def test_a_log_gets_no_progress_bar_redraws(tmp_path):
+    proc = run_cli("evaluate", "--seconds", "500", "--out", str(tmp_path / "o"))  # stderr is a pipe, not a terminal
+    assert proc.returncode == 0 and "\r" not in proc.stderr and "sim s" not in proc.stderr, proc.stderr

@@ -121,6 +121,7 @@ def test_quick_testing_end_to_end(tmp_path):
     cmd, out = quick_testing_command(tmp_path, text)
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=900)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "note: at this scale 3 of the trainings never start learning" in proc.stdout  # so the equal numbers are explained
     for name in (
         "summary.csv",
         "summary.md",
