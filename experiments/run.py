@@ -347,7 +347,7 @@ def _never_learning(runs: list, out: Path) -> int:
                 config = run_config(run, out, CONFIGS)
             except ConfigError:
                 continue  # the run itself fails and is reported with the others
-            idle += config.learners != "shared" and config.learner.learning_starts >= config.episodes * config.control_steps_per_episode
+            idle += config.never_learns
     return idle
 
 

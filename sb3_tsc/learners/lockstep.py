@@ -11,6 +11,8 @@ algorithm alone.
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.logger import Logger
@@ -88,20 +90,9 @@ class LockstepLearner:
             model.buffer_size, model.observation_space, model.action_space, model.device, n_envs=streams, **model.replay_buffer_kwargs
         )
 
-    def observe(
-        self,
-        obs: np.ndarray,
-        action: int,
-        reward: float,
-        next_obs: np.ndarray,
-        truncated: bool,
-        terminated: bool = False,
-        stream: int = 0,
-        had_choice: bool | None = None,
-        decision: bool | None = None,
-    ) -> bool:
-        """Store one control step (:meth:`store`) and learn at once when due; True if it learned."""
-        if self.store(obs, action, reward, next_obs, truncated, terminated, stream, had_choice, decision):
+    def observe(self, *transition: Any, **options: Any) -> bool:
+        """Store one control step (:meth:`store`, same arguments) and learn at once when due; True if it learned."""
+        if self.store(*transition, **options):
             self.learn()
             return True
         return False

@@ -133,6 +133,12 @@ class TrainConfig:
         return int(round((self.env.episode_s - self.env.warmup_s) / t))
 
     @property
+    def never_learns(self) -> bool:
+        """Independent learners that end the run before ``learning_starts`` (shared learners count
+        one transition per agent, so the rule is theirs only)."""
+        return self.learners != SHARED and self.learner.learning_starts >= self.episodes * self.control_steps_per_episode
+
+    @property
     def planned_learning_steps(self) -> int:
         return max(1, self.episodes * self.control_steps_per_episode // self.learner.train_freq)
 

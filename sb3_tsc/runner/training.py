@@ -101,10 +101,10 @@ def train(
         saved = {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps}
         if not (run_dir / "config.json").is_file() or json.loads((run_dir / "config.json").read_text()) != saved:
             write_json(run_dir / "config.json", saved)  # a resume rewrites it only when it extends the run
-        total_steps = config.episodes * config.control_steps_per_episode
-        if echo and config.learners != SHARED and config.learner.learning_starts >= total_steps:  # shared: one transition per agent
+        if echo and config.never_learns:
             print(
-                f"note: learning never starts in this run (learning_starts {config.learner.learning_starts} >= its {total_steps} control steps); "
+                f"note: learning never starts in this run (learning_starts {config.learner.learning_starts} >= its "
+                f"{config.episodes * config.control_steps_per_episode} control steps); "
                 "the learners keep their initial weights: train longer or lower learner.learning_starts",
                 flush=True,
             )
