@@ -56,19 +56,26 @@ SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster")
 
 
 class RecordingTrafficLights:
-    """Forwards to SUMO's ``trafficlight`` domain and logs every signal state set."""
+    """Forwards to SUMO's ``trafficlight`` domain and logs every signal change asked for (state,
+    program and phase), to be replayed in the same order."""
+
+    RECORDED = ("setRedYellowGreenState", "setProgram", "setPhase")
 
     def __init__(self, domain, ops: list | None) -> None:
         self._domain = domain
         self._ops = ops
 
-    def setRedYellowGreenState(self, tls_id, state):
-        if self._ops is not None:
-            self._ops.append(("set", tls_id, state))
-        return self._domain.setRedYellowGreenState(tls_id, state)
-
     def __getattr__(self, name):
-        return getattr(self._domain, name)
+        method = getattr(self._domain, name)
+        if self._ops is None or name not in self.RECORDED:
+            return method
+        ops = self._ops
+
+        def recorded(*args):
+            ops.append((name, *args))
+            return method(*args)
+
+        return recorded
 
 
 class TimedApi:
@@ -202,6 +209,8 @@ def run_sumo_alone(network: dict[str, Any], seconds: float, seed: int, work_dir:
     sumo_seed = int(np.random.default_rng(seed).integers(0, 2**31 - 1))  # the seed env.reset(seed) gives SUMO
     t0 = time.perf_counter()
     api = sim.start(env.sumo_command_args(sumo_seed))
+    for light, spec in env.lights.items():  # SUMO starts on the env's program, loaded last
+        api.trafficlight.setProgram(light, spec.program_id)
     t, steps = 0.0, 0
     while t < seconds:
         t += config.timing.control_step_s
@@ -239,19 +248,28 @@ def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_
     return wall, steps
 
 
-def run_replay(ops: list, command_args: list[str]) -> float:
-    """Bare SUMO (no subscriptions, no outputs) replaying an env run's steps and signal states: wall s."""
+def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> float:
+    """Bare SUMO (no outputs) replaying an env run's steps and signal changes: wall s. With
+    ``subscribed``, the env's one vehicle subscription is read after every step as well: the floor
+    of any env that reads every vehicle's state once per control step."""
+    from sb3_tsc.env.measurement import NetworkProbe
     from sb3_tsc.env.simulation import Simulation
 
     sim = Simulation("libsumo")
     api = sim.start(command_args)
+    probe = NetworkProbe([], {}, 0.0)
+    if subscribed:
+        probe.attach(api)
     t0 = time.perf_counter()
-    step, set_state = api.simulationStep, api.trafficlight.setRedYellowGreenState
+    step, lights = api.simulationStep, api.trafficlight
+    calls = {name: getattr(lights, name) for name in RecordingTrafficLights.RECORDED}
     for op in ops:
         if op[0] == "step":
             step(*op[1:])
+            if subscribed:
+                probe.vehicles()
         else:
-            set_state(op[1], op[2])
+            calls[op[0]](*op[1:])
     wall = time.perf_counter() - t0
     sim.close()
     return wall
@@ -302,13 +320,18 @@ def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, fl
     return {"wall_s": wall, "step_s": spent[0], "control_steps": steps, "agents": len(agents), "rss_mb": peak_rss_mb()}
 
 
-def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: Path) -> tuple[float, int]:
-    """One S2R2L training episode, thesis config: (wall s, control steps)."""
+def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: Path, batched: bool = False) -> tuple[float, int]:
+    """One S2R2L training episode, thesis config (``batched``: the learners due at a step learn
+    in one stacked pass): (wall s, control steps)."""
     from sb3_tsc.runner import train
 
     config = thesis_config(seconds, seed, network)
+    folder = work_dir / "training"
+    if batched:
+        config = config.with_overrides(learner={"batched_updates": True})
+        folder = work_dir / "training-batched"
     t0 = time.perf_counter()
-    train(config, work_dir / "training", progress=False, echo=False, scenario=scenario_of(network))
+    train(config, folder, progress=False, echo=False, scenario=scenario_of(network))
     return time.perf_counter() - t0, config.control_steps_per_episode
 
 
@@ -327,7 +350,7 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
     env modes, the run's steps and signal states for the replay)."""
     if mode == "sumo-rl":
         return run_peer(network, seconds, seed)
-    if mode in ("training", "evaluation"):
+    if mode in ("training", "training-batched", "evaluation"):
         import torch
 
         torch.set_num_threads(1)
@@ -343,8 +366,8 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
         wall, steps = run_sumo_alone(network, seconds, seed, work_dir)
     elif mode in ("max-pressure", "random"):
         wall, steps = run_env(mode, network, seconds, seed, work_dir)
-    elif mode == "training":
-        wall, steps = run_training(network, seconds, seed, work_dir)
+    elif mode in ("training", "training-batched"):
+        wall, steps = run_training(network, seconds, seed, work_dir, batched=mode == "training-batched")
     elif mode == "evaluation":
         wall, steps = run_evaluation(network, seconds, seed, work_dir)
     else:
@@ -359,8 +382,8 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
     return result
 
 
-def replay_in_child(ops: list, command_args: list[str]) -> dict[str, float]:
-    return {"wall_s": run_replay(ops, command_args), "rss_mb": peak_rss_mb()}
+def replay_in_child(ops: list, command_args: list[str], subscribed: bool = False) -> dict[str, float]:
+    return {"wall_s": run_replay(ops, command_args, subscribed), "rss_mb": peak_rss_mb()}
 
 
 MODES = [
@@ -369,6 +392,7 @@ MODES = [
     ("random", "env, random actions", "env"),
     ("sumo-rl", "sumo-rl 1.4.5, random actions", "peer"),
     ("training", "S2R2L training, thesis config", 85.0),
+    ("training-batched", "  the same, batched updates", 85.0),
     ("evaluation", "greedy evaluation, all learners", 90.0),
 ]
 REPLAY_LIMIT = 1.25  # env wall time over the replay's, at most
@@ -379,8 +403,10 @@ PEER_SPEEDUP = 1.2  # the peer's wall time over this env's (random actions), at 
 def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:
     print(f"\n== modes: {seconds:g} s episodes, seed {seed}; 5 s decisions, 3 s yellow, 10/60 s min/max green")
     print("   Python per decision: wall time outside SUMO's step per agent and control step. x replay: wall time over")
-    print("   bare SUMO replaying the same run's steps and signal states (no subscriptions, no outputs): the true limit.")
-    print(f"{'network':<34}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'peak RSS':>10}  target")
+    print("   bare SUMO replaying the same run's steps and signal changes (no subscriptions, no outputs): the true limit.")
+    print("   read floor: that replay reading the env's one vehicle subscription after each step, over the bare replay;")
+    print("   what any env reading every vehicle once per control step pays before its own Python.")
+    print(f"{'network':<38}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'read floor':>11}{'peak RSS':>10}  target")
     with tempfile.TemporaryDirectory() as work:
         for name, network in networks.items():
             folder = Path(work) / name.split()[0]
@@ -389,11 +415,12 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                 r = in_child(measure_mode, mode, network, seconds, seed, str(folder))
                 share = 100 * r["step_s"] / r["wall_s"]
                 per_decision_us = 1e6 * (r["wall_s"] - r["step_s"]) / (r["control_steps"] * r["agents"])
-                ratio, verdicts = "", []
+                ratio, floor, verdicts = "", "", []
                 if "replay" in r:
                     replay = in_child(replay_in_child, *r["replay"])
+                    subscribed = in_child(replay_in_child, *r["replay"], True)
                     x = r["wall_s"] / replay["wall_s"]
-                    ratio = f"{x:.2f}"
+                    ratio, floor = f"{x:.2f}", f"{subscribed['wall_s'] / replay['wall_s']:.2f}"
                     verdicts += [f"<= {REPLAY_LIMIT:g}x {'met' if x <= REPLAY_LIMIT else 'MISSED'}"]
                     verdicts += [f"< {PYTHON_US_PER_DECISION:g} us {'met' if per_decision_us < PYTHON_US_PER_DECISION else 'MISSED'}"]
                 if mode == "random":
@@ -405,7 +432,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
                 python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"
                 print(
-                    f"{name if row == 0 else '':<34}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{python:>12}{ratio:>9}"
+                    f"{name if row == 0 else '':<38}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{python:>12}{ratio:>9}{floor:>11}"
                     f"{r['rss_mb']:>7.0f} MB  {'; '.join(verdicts)}",
                     flush=True,
                 )

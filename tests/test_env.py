@@ -269,30 +269,19 @@ def test_yellow_and_all_red_come_from_each_lights_program(tmp_path, grid_net, em
     assert {(s.program_yellow_s, s.program_all_red_s) for s in read_traffic_lights(net).values()} == {(2.0, 1.0)}
     env = TrafficSignalEnv(FileScenario(net_file=net, route_files=[empty_routes]), EnvConfig(episode_s=200.0, warmup_s=0.0))
     assert set(env.clearance_s.values()) == {(2.0, 1.0)}
-    seen: list[tuple[float, str]] = []
-
-    class Recording:
-        def __init__(self, api):
-            self.api = api
-
-        def __getattr__(self, name):
-            return getattr(self.api, name)
-
-        def simulationStep(self, t):
-            seen.append((t, self.api.trafficlight.getRedYellowGreenState("X11")))
-            self.api.simulationStep(t)
-
     try:
         env.reset()
-        env.sim.api = Recording(env.sim.api)
+        rec = SecondBySecond(env.sim.api, "X11")
+        env.sim.api = rec
         for _ in range(2):  # minimum green: 10 s
             env.step({a: 0 for a in env.agents})
-        seen.clear()
+        rec.states.clear()
         env.step({a: 1 for a in env.agents})
-        start = seen[0][0] - 2.0
+        start = rec.states[0][0] - 1.0
         yellow, red = transition_states(env.lights["X11"].stages[0], env.lights["X11"].stages[1])
-        # states shown up to each step: yellow until +2, all-red until +3, the new green until +5
-        assert seen == [(start + 2.0, yellow), (start + 3.0, red), (start + 5.0, env.lights["X11"].stages[1])]
+        green = env.lights["X11"].stages[1]
+        # the state each second of the step ran under: yellow for 2 s, all-red for 1 s, then the new green
+        assert rec.states == [(start + 1.0, yellow), (start + 2.0, yellow), (start + 3.0, red), (start + 4.0, green), (start + 5.0, green)]
     finally:
         env.close()
     given = TrafficSignalEnv(FileScenario(net_file=net, route_files=[empty_routes]), EnvConfig(episode_s=200.0, warmup_s=0.0, clearance_from_program=False))

@@ -198,3 +198,21 @@ def test_non_positive_durations_raise(kwargs):
     with pytest.raises(ConfigError) as exc:
         SignalTiming(**kwargs)
     _one_line(exc)
+
+
+def test_stage_program_chains_each_switch_through_its_yellow_and_all_red():
+    from sb3_tsc.env.stage_program import stage_program
+
+    program = stage_program(["GGrr", "rrGG"], yellow_s=3.0, all_red_s=1.0)
+    hold = program.phases[0][0]
+    assert hold >= 1e8  # the env ends a stage, never the program
+    assert program.phases == (
+        (hold, "GGrr", 0),
+        (hold, "rrGG", 1),
+        (3.0, "yyrr", 3), (1.0, "rrrr", 1),  # 0 -> 1
+        (3.0, "rryy", 5), (1.0, "rrrr", 0),  # 1 -> 0
+    )  # fmt: skip
+    assert program.switch_phase == {(0, 1): 2, (1, 0): 4}
+    yellow_only = stage_program(["GGrr", "rrGG"], yellow_s=3.0, all_red_s=0.0)
+    assert yellow_only.phases[2:] == ((3.0, "yyrr", 1), (3.0, "rryy", 0))
+    assert stage_program(["GGrr", "rrGG"], 0.0, 0.0).switch_phase == {(0, 1): 1, (1, 0): 0}

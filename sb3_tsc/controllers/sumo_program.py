@@ -52,10 +52,7 @@ class SumoProgram:
         api = env.sim.api
         for light in env.lights:
             if self.kind == "static":
-                logics = api.trafficlight.getAllProgramLogics(light)
-                wanted = env.config.program_id
-                original = next((g for g in logics if g.programID == wanted), logics[0]) if wanted else logics[0]
-                api.trafficlight.setProgram(light, original.programID)
+                api.trafficlight.setProgram(light, env.lights[light].program_id)
             else:
                 api.trafficlight.setProgram(light, self.program_id)
         env.release_signals()

@@ -33,8 +33,10 @@ from pettingzoo import ParallelEnv
 
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
-from sb3_tsc.env.signals import StageTimer, transition_states
+from sb3_tsc.env.signals import StageTimer
 from sb3_tsc.env.simulation import Simulation
+from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
+from sb3_tsc.env.stage_program import stage_program, write_stage_programs
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 from sb3_tsc.env.turns import TurnCounter
 from sb3_tsc.env.zones import ZoneWaiting
@@ -111,17 +113,11 @@ class TrafficSignalEnv(ParallelEnv):
         self._n_stages = {a: s.n_stages for a, s in self.lights.items()}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
-        self._transitions = {
-            a: {
-                (i, j): transition_states(s.stages[i], s.stages[j])
-                for i in range(s.n_stages)
-                for j in range(s.n_stages)
-                if i != j
-            }
-            for a, s in self.lights.items()
-        }
         self.clearance_s = {a: self._light_clearance(s) for a, s in self.lights.items()}
         """Yellow and all-red seconds of each light's transitions."""
+        # SUMO runs every switch's yellow and all-red itself, from the env's own program
+        self._programs = {a: stage_program(s.stages, *self.clearance_s[a]) for a, s in self.lights.items()}
+        self.load_additional_file(write_stage_programs(self._programs, self.work_dir / "stages.add.xml"))
         self.warmup_controller = warmup_controller
         self._rng = np.random.default_rng(self.config.seed)
         self._episode_seed: int | None = None
@@ -236,8 +232,9 @@ class TrafficSignalEnv(ParallelEnv):
         self.begin_s = float(api.simulation.getTime())
         self.probe.attach(api)
         self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
-        for a, s in self.lights.items():
-            api.trafficlight.setRedYellowGreenState(a, s.stages[0])
+        for a in self.lights:
+            api.trafficlight.setProgram(a, STAGE_PROGRAM_ID)
+            api.trafficlight.setPhase(a, 0)  # the first stage
         self.turns.reset()
         self._count_turns = False
         self.zones.reset()
@@ -365,28 +362,13 @@ class TrafficSignalEnv(ParallelEnv):
         if self._released:
             self._run_to(t0 + timing.control_step_s)
             return
-        switches: list[tuple[str, str, str, str]] = []
+        set_phase = api.trafficlight.setPhase
         for agent, timer in self.timers.items():
             target = timer.decide(requests.get(agent, timer.stage))
             if target != timer.stage:
-                yellow, red = self._transitions[agent][(timer.stage, target)]
-                switches.append((agent, yellow, red, self.lights[agent].stages[target]))
+                # its yellow, then its all-red, then the new green, each for its clearance time
+                set_phase(agent, self._programs[agent].switch_phase[(timer.stage, target)])
             timer.commit(target, timing.control_step_s)
-        # every switching light shows its yellow, then its all-red, then the new green, each
-        # after its own clearance times; SUMO runs to each moment a light changes
-        changes: dict[float, list[tuple[str, str]]] = {}
-        for agent, yellow, red, green in switches:
-            yellow_s, all_red_s = self.clearance_s[agent]
-            if yellow_s > 0:
-                changes.setdefault(0.0, []).append((agent, yellow))
-            if all_red_s > 0:
-                changes.setdefault(yellow_s, []).append((agent, red))
-            changes.setdefault(yellow_s + all_red_s, []).append((agent, green))
-        for offset in sorted(changes):
-            if offset > 0:
-                self._run_to(t0 + offset)
-            for agent, state in changes[offset]:
-                api.trafficlight.setRedYellowGreenState(agent, state)
         self._run_to(t0 + timing.control_step_s)
 
     def _read(self) -> None:

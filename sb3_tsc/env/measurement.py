@@ -86,6 +86,10 @@ class NetworkProbe:
         # a context subscription with a radius larger than any network returns every vehicle
         api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, _VEHICLE_VARS)
 
+    def vehicles(self) -> dict[str, dict[int, object]]:
+        """The subscription's results: every vehicle's lane, position, speed, waiting and fuel."""
+        return self.api.junction.getContextSubscriptionResults(self._anchor) or {}
+
     def read(self) -> Snapshot:
         api = self.api
         n = len(self.lanes)
@@ -93,7 +97,7 @@ class NetworkProbe:
         halting = [0] * n
         ids: list[list[str]] = [[] for _ in range(n)]
         zones_of_lane = self.zones_of_lane
-        vehicles = api.junction.getContextSubscriptionResults(self._anchor) or {}
+        vehicles = self.vehicles()
         acc = {v: d[_WAIT] for v, d in vehicles.items()}
         fuel = float(sum(d[_FUEL] for d in vehicles.values()))
         for v, d in vehicles.items():

@@ -49,6 +49,8 @@ class TrafficLightSpec:
     program_stage_s: list[float] = field(default_factory=list)
     """Time the light's program gives each stage per cycle: its green phases and the yellow and
     all-red phases after them (their sum is the program's cycle)."""
+    program_id: str | None = None
+    """The network's program whose green phases are the stages."""
     upstream: dict[str, list[tuple[str, float]]] = field(default_factory=dict)
     """Incoming lane -> lanes upstream of it that its detection zone reaches into, across
     unsignalised junctions, with the position from which they count (m from the lane's start)."""
@@ -222,6 +224,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
         program_yellow_s=yellow_s,
         program_all_red_s=all_red_s,
         program_stage_s=_stage_times(tls, program_id, stages),
+        program_id=program_id if program_id is not None else next(iter(tls.getPrograms())),
     )
 
 

@@ -1,0 +1,70 @@
+"""The env's own signal program: every stage and every transition between two stages, for SUMO to run.
+
+Each light gets one static program holding its stages as green phases that never end on their
+own, and, for every ordered pair of stages, the yellow and the all-red shown between them, each
+pointing (``next``) at the phase that follows it. A switch is then a single ``setPhase`` call at
+the start of a control step: SUMO itself moves the light from yellow to all-red to the new green
+at the right moments, so the env runs SUMO once per control step instead of once per change, and
+SUMO refreshes the env's subscription once.
+
+The program is written to an additional file that SUMO loads when it starts, under
+:data:`PROGRAM_ID`; the light's own programs are left as they are.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+from sb3_tsc.env.signals import transition_states
+
+PROGRAM_ID = "sb3-tsc-stages"
+# a green that outlasts any episode: the env, not the program, decides when it ends
+_HOLD_S = 1.0e9
+
+
+@dataclass(frozen=True)
+class StageProgram:
+    """One light's phases and where each switch starts.
+
+    Parameters
+    ----------
+    phases:
+        ``(duration_s, state, next_phase)`` of every phase; the stages first, in stage order.
+    switch_phase:
+        ``(from_stage, to_stage)`` -> the phase a switch starts with (its yellow, its all-red, or
+        the new green when the light has no clearance).
+    """
+
+    phases: tuple[tuple[float, str, int], ...]
+    switch_phase: dict[tuple[int, int], int]
+
+
+def stage_program(stages: list[str], yellow_s: float, all_red_s: float) -> StageProgram:
+    """The phases of a light with signal states ``stages`` and the given clearance times."""
+    phases: list[tuple[float, str, int]] = [(_HOLD_S, state, k) for k, state in enumerate(stages)]
+    switch_phase: dict[tuple[int, int], int] = {}
+    for i in range(len(stages)):
+        for j in range(len(stages)):
+            if i == j:
+                continue
+            yellow, red = transition_states(stages[i], stages[j])
+            clearance = [(s, state) for s, state in ((yellow_s, yellow), (all_red_s, red)) if s > 0]
+            switch_phase[(i, j)] = len(phases) if clearance else j
+            for k, (duration_s, state) in enumerate(clearance):
+                following = len(phases) + 1 if k + 1 < len(clearance) else j
+                phases.append((duration_s, state, following))
+    return StageProgram(tuple(phases), switch_phase)
+
+
+def write_stage_programs(programs: dict[str, StageProgram], path: str | Path) -> Path:
+    """Write every light's :class:`StageProgram` as a SUMO additional file under :data:`PROGRAM_ID`."""
+    root = ET.Element("additional")
+    for light, program in programs.items():
+        logic = ET.SubElement(root, "tlLogic", id=light, type="static", programID=PROGRAM_ID, offset="0")
+        for duration_s, state, following in program.phases:
+            ET.SubElement(logic, "phase", duration=f"{duration_s:.3f}", state=state, next=str(following))
+    path = Path(path)
+    ET.ElementTree(root).write(path, encoding="unicode", xml_declaration=False)
+    return path
