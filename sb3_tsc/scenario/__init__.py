@@ -2,7 +2,7 @@
 
 ``GridScenario`` builds the thesis grid and its demand into a folder; ``FileScenario`` wraps a
 user's own network and route files or ``.sumocfg``; ``ScenarioConfig`` names either one in a
-run's saved configuration.
+run's saved configuration; ``RealityConfig`` perturbs either one into a stand-in for the real world.
 """
 
 from sb3_tsc.scenario.config import ScenarioConfig
@@ -19,12 +19,15 @@ from sb3_tsc.scenario.demand import (
 )
 from sb3_tsc.scenario.grid import GridSpec, build_grid
 from sb3_tsc.scenario.inputs import FileScenario, GridScenario, SumoInputs
+from sb3_tsc.scenario.reality import TIME_PROFILES, RealityConfig
 
 __all__ = [
     "SumoInputs",
     "GridScenario",
     "FileScenario",
     "ScenarioConfig",
+    "RealityConfig",
+    "TIME_PROFILES",
     "GridSpec",
     "DemandSchedule",
     "VehicleSpec",

@@ -11,6 +11,7 @@ from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
 from sb3_tsc.scenario.inputs import FileScenario, GridScenario, sumocfg_times
+from sb3_tsc.scenario.reality import RealityConfig
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,9 @@ class ScenarioConfig:
         :data:`~sb3_tsc.scenario.demand.READINGS`) or scaled (default: as the schedule says).
     net, routes, sumocfg:
         Your own network and route files, or a ``.sumocfg``, instead of the grid.
+    reality:
+        A stand-in for the real world: driver behaviour and demand perturbed, seeded (a
+        :class:`~sb3_tsc.scenario.reality.RealityConfig` or its settings as a dict; None: none).
     """
 
     rows: int = 4
@@ -42,9 +46,12 @@ class ScenarioConfig:
     net: str | None = None
     routes: tuple[str, ...] = ()
     sumocfg: str | None = None
+    reality: RealityConfig | None = None
 
     def __post_init__(self) -> None:
         check_setting_types(self, "scenario")
+        if isinstance(self.reality, dict):
+            object.__setattr__(self, "reality", RealityConfig.from_dict(self.reality))
         object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
         if self.probabilities is not None:
             if not all(isinstance(p, numbers.Real) and not isinstance(p, bool) and math.isfinite(p) for p in self.probabilities):
@@ -55,6 +62,11 @@ class ScenarioConfig:
         grid_only = [name for name in ("probabilities", "reading", "demand_scale") if getattr(self, name) is not None]
         if self.uses_files and grid_only:
             raise ConfigError(f"{', '.join('--' + n.replace('_', '-') for n in grid_only)} apply to the built-in grid, not to --net/--sumocfg; drop them")
+        if self.reality is not None:
+            if self.uses_files:
+                self.reality.check_for_files()
+            else:
+                self.build()  # the grid's probabilities with the reality applied must stay <= 1
 
     @property
     def uses_files(self) -> bool:
@@ -70,17 +82,21 @@ class ScenarioConfig:
     def build(self) -> GridScenario | FileScenario:
         """The scenario object (files are checked here)."""
         if self.uses_files:
-            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg)
+            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg, reality=self.reality)
         demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
         changes = {k: v for k, v in (("reading", self.reading), ("scale", self.demand_scale)) if v is not None}
         if changes:
             demand = replace(demand, **changes)
-        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand)
+        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand, reality=self.reality)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["routes"] = list(self.routes)
         d["probabilities"] = list(self.probabilities) if self.probabilities is not None else None
+        if self.reality is None:
+            del d["reality"]  # a run without one saves the configuration it always saved
+        else:
+            d["reality"] = self.reality.to_dict()
         return d
 
     @classmethod

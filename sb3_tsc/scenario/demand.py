@@ -15,9 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.scenario.grid import GridSpec
+from sb3_tsc.scenario.reality import RealityConfig
 
 READINGS = ("per_pair", "per_origin")
 """How Table 1's p is read: every OD pair releases a trip with probability p each second
@@ -156,19 +158,26 @@ def write_demand(
     episode_s: float,
     path: str | Path,
     vehicle: VehicleSpec = VehicleSpec(),
+    reality: RealityConfig | None = None,
 ) -> Path:
-    """Write the flows of ``schedule`` over ``episode_s`` seconds to a SUMO route file."""
+    """Write the flows of ``schedule`` over ``episode_s`` seconds to a SUMO route file.
+
+    Parameters
+    ----------
+    spec, schedule, episode_s:
+        Grid, demand and episode length.
+    path:
+        Route file to write.
+    vehicle:
+        The vehicle type of every flow (``car``).
+    reality:
+        Driver behaviour and demand perturbations to write in (None: none).
+    """
     path = Path(path)
     periods = schedule.periods(episode_s)
-    lines = [
-        "<routes>",
-        f'    <vType id="car" length="{vehicle.length_m}" minGap="{vehicle.min_gap_m}" '
-        f'emissionClass="{vehicle.emission_class}"/>',
-    ]
-    for k, (begin, end, p) in enumerate(periods):
-        if p <= 0.0:
-            continue
-        for (origin, dest), q in schedule.pair_probabilities(spec, p).items():
+    lines = ["<routes>", *_vehicle_type_lines(vehicle, reality)]
+    for k, ((begin, end, _p), pairs) in enumerate(zip(periods, period_pair_probabilities(spec, schedule, reality))):
+        for (origin, dest), q in pairs.items():
             lines.append(
                 f'    <flow id="{origin}-{dest}.{k}" type="car" begin="{begin}" end="{end}" '
                 f'from="{spec.origin_edge(origin)}" to="{spec.exit_edge(dest)}" probability="{q}" '
@@ -178,3 +187,43 @@ def write_demand(
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def period_pair_probabilities(
+    spec: GridSpec, schedule: DemandSchedule, reality: RealityConfig | None = None
+) -> list[dict[tuple[str, str], float]]:
+    """Per-second release probability of every OD pair in each period (empty when the period has none).
+
+    ``reality`` reshapes the periods, weights the OD pairs and scales the level; a probability it
+    pushes above 1 is a ``ConfigError``.
+    """
+    values = schedule.probabilities if reality is None else reality.reshape(schedule.probabilities, schedule.name)
+    out: list[dict[tuple[str, str], float]] = []
+    for k, p in enumerate(float(v) for v in values):
+        pairs = schedule.pair_probabilities(spec, p) if p > 0.0 else {}
+        if reality is not None and pairs:
+            pairs = reality.scale_rates(pairs)
+            (origin, dest), q = max(pairs.items(), key=lambda item: item[1])
+            if q > 1.0:
+                raise ConfigError(
+                    f"reality demand_level={reality.demand_level} and od_weight_spread={reality.od_weight_spread} ask OD pair "
+                    f"{origin}->{dest} for probability {q:.3g} per second in period {k} of schedule '{schedule.name}'; "
+                    "a source releases at most one vehicle per second, lower demand_level"
+                )
+        out.append(pairs)
+    return out
+
+
+def _vehicle_type_lines(vehicle: VehicleSpec, reality: RealityConfig | None) -> list[str]:
+    """The ``car`` vType, or with a driver spread a ``car`` vTypeDistribution of drawn types."""
+    attrs = {"id": "car", "length": f"{vehicle.length_m}", "minGap": f"{vehicle.min_gap_m}", "emissionClass": vehicle.emission_class}
+    if reality is None or not reality.changes_drivers:
+        return [f"    <vType {_xml_attributes(attrs)}/>"]
+    variants = reality.vtype_variants(attrs)
+    if reality.driver_spread == 0.0:
+        return [f"    <vType {_xml_attributes(variants[0])}/>"]
+    return ['    <vTypeDistribution id="car">', *(f"        <vType {_xml_attributes(v)}/>" for v in variants), "    </vTypeDistribution>"]
+
+
+def _xml_attributes(attrs: dict[str, str]) -> str:
+    return " ".join(f"{key}={quoteattr(value)}" for key, value in attrs.items())

@@ -7,8 +7,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from sb3_tsc.errors import ScenarioError
-from sb3_tsc.scenario.demand import TEST_SCHEDULE, DemandSchedule, VehicleSpec, write_demand
+from sb3_tsc.scenario.demand import TEST_SCHEDULE, DemandSchedule, VehicleSpec, period_pair_probabilities, write_demand
 from sb3_tsc.scenario.grid import GridSpec, build_grid
+from sb3_tsc.scenario.reality import RealityConfig
+from sb3_tsc.scenario.reality_files import perturb_route_files
 from sb3_tsc.sumo_tools import check_sumo_xml
 
 
@@ -21,11 +23,16 @@ class SumoInputs:
     additional_files: list[Path] = field(default_factory=list)
     sumocfg: Path | None = None
     extra_args: list[str] = field(default_factory=list)
+    replaces_cfg_routes: bool = False
+    """With ``sumocfg``: ``route_files`` are given to SUMO in place of the configuration's own
+    (perturbed copies of them); otherwise they are the configuration's business."""
 
     def command_args(self) -> list[str]:
         additional = [str(p) for p in self.additional_files]
         if self.sumocfg is not None:
             args = ["-c", str(self.sumocfg)]
+            if self.replaces_cfg_routes:  # an -r on the command line replaces the configuration's list
+                args += ["-r", ",".join(str(p) for p in self.route_files)]
             if additional:  # an -a on the command line replaces the configuration's own list
                 additional = [str(p) for p in _cfg_values(self.sumocfg, "additional-files")] + additional
         else:
@@ -49,17 +56,24 @@ class GridScenario:
         Demand schedule (``TRAIN_SCHEDULE``, ``TEST_SCHEDULE`` or your own).
     vehicle:
         Vehicle type.
+    reality:
+        Driver behaviour and demand perturbations written into the route file (None: none).
     """
 
     spec: GridSpec = field(default_factory=GridSpec)
     demand: DemandSchedule = TEST_SCHEDULE
     vehicle: VehicleSpec = field(default_factory=VehicleSpec)
+    reality: RealityConfig | None = None
+
+    def __post_init__(self) -> None:
+        if self.reality is not None:
+            period_pair_probabilities(self.spec, self.demand, self.reality)  # a probability above 1 fails here, not in SUMO
 
     def materialise(self, folder: str | Path, episode_s: float) -> SumoInputs:
         """Build the network and write the demand for an episode of ``episode_s`` seconds."""
         folder = Path(folder)
         net = build_grid(self.spec, folder)
-        routes = write_demand(self.spec, self.demand, episode_s, folder / f"{self.demand.name}.rou.xml", self.vehicle)
+        routes = write_demand(self.spec, self.demand, episode_s, folder / f"{self.demand.name}.rou.xml", self.vehicle, self.reality)
         # Flows give only origin and destination: a rerouting device on every vehicle routes it by
         # current travel time when it departs (thesis 5.2); no rerouting on the way.
         extra = [
@@ -85,6 +99,7 @@ class GridScenario:
                 "min_gap_m": self.vehicle.min_gap_m,
                 "emission_class": self.vehicle.emission_class,
             },
+            **_reality_description(self.reality),
         }
 
 
@@ -100,13 +115,19 @@ class FileScenario:
         Route or trip files.
     sumocfg:
         A SUMO configuration; its network and routes are used, and its other options kept.
+    reality:
+        Driver behaviour and demand perturbations: perturbed copies of the route files and
+        ``--scale`` (None: the files as they are). See :mod:`~sb3_tsc.scenario.reality_files`.
     """
 
     net_file: str | Path | None = None
     route_files: list[str | Path] = field(default_factory=list)
     sumocfg: str | Path | None = None
+    reality: RealityConfig | None = None
 
     def __post_init__(self) -> None:
+        if self.reality is not None:
+            self.reality.check_for_files()
         if self.sumocfg is not None:
             cfg = Path(self.sumocfg)
             check_sumo_xml(cfg, ("configuration", "sumoConfiguration"), "SUMO configuration")
@@ -121,11 +142,26 @@ class FileScenario:
             check_sumo_xml(Path(route), ("routes",), "route file")
 
     def materialise(self, folder: str | Path, episode_s: float) -> SumoInputs:
-        return SumoInputs(
+        """The user's files; with a reality, perturbed copies of the route files written into ``folder``."""
+        inputs = SumoInputs(
             net_file=Path(self.net_file),
             route_files=[Path(p) for p in self.route_files],
             sumocfg=Path(self.sumocfg) if self.sumocfg else None,
         )
+        if self.reality is None or self.reality.is_identity:
+            return inputs
+        cfg = inputs.sumocfg
+        if self.reality.changes_drivers or self.reality.changes_od_weights:
+            # with a configuration, SUMO loads its route files (and not --routes given beside it)
+            routes = _cfg_values(cfg, "route-files") if cfg is not None else inputs.route_files
+            additional = _cfg_values(cfg, "additional-files") if cfg is not None else []
+            inputs.route_files = perturb_route_files(self.reality, routes, Path(folder), additional)
+            inputs.replaces_cfg_routes = cfg is not None and bool(routes)
+        if self.reality.demand_level != 1.0:
+            # --scale on the command line replaces the configuration's own, so the two multiply
+            own = _cfg_scale(cfg) if cfg is not None else 1.0
+            inputs.extra_args += ["--scale", repr(own * self.reality.demand_level)]
+        return inputs
 
     def describe(self) -> dict:
         return {
@@ -133,7 +169,13 @@ class FileScenario:
             "net_file": str(self.net_file),
             "route_files": [str(p) for p in self.route_files],
             "sumocfg": str(self.sumocfg) if self.sumocfg else None,
+            **_reality_description(self.reality),
         }
+
+
+def _reality_description(reality: RealityConfig | None) -> dict:
+    """``{"reality": ...}`` when it changes something (a run without one describes itself as before)."""
+    return {} if reality is None or reality.is_identity else {"reality": reality.describe()}
 
 
 def sumocfg_times(cfg: str | Path) -> tuple[float, float | None]:
@@ -165,6 +207,22 @@ def _cfg_values(cfg: Path, key: str) -> list[Path]:
             paths = [Path(v.strip()) for v in value.split(",") if v.strip()]
             return [p if p.is_absolute() else (cfg.parent / p) for p in paths]
     return []
+
+
+def _cfg_value_text(cfg: Path, key: str) -> str | None:
+    """The ``value`` a SUMO configuration gives option ``key`` (None when it gives none)."""
+    for elem in ET.parse(cfg).getroot().iter(key):
+        if elem.get("value"):
+            return elem.get("value").strip()
+    return None
+
+
+def _cfg_scale(cfg: Path) -> float:
+    text = _cfg_value_text(cfg, "scale") or "1"
+    try:
+        return float(text)
+    except ValueError:
+        raise ScenarioError(f"configuration '{cfg}': scale '{text}' is not a number; give a factor such as 1") from None
 
 
 def _cfg_value(cfg: Path, key: str) -> Path | None:
