@@ -525,6 +525,34 @@ def training_with_full_buffers(seconds: float, seed: int, work: str) -> dict[str
     return {"wall_s": time.perf_counter() - t0, "buffer_mb": sum(sizes) / 2**20, "learners": len(sizes), "capacity": config.learner.buffer_size, "rss_mb": peak_rss_mb()}
 
 
+def current_rss_mb() -> float:
+    """Resident memory of this process now (Linux), MB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return float(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def env_memory_growth(seconds: float, seed: int, work: str) -> dict[str, Any]:
+    """Child process: the thesis grid's test demand under Max Pressure for ``seconds``; resident
+    memory every 1000 simulated s (SUMO keeps what it builds for vehicles and routes)."""
+    from sb3_tsc.controllers import MaxPressure
+    from sb3_tsc.env import EnvConfig
+    from sb3_tsc.runner import ScenarioConfig, make_env
+
+    env = make_env(ScenarioConfig(demand="test").build(), EnvConfig(episode_s=seconds, seed=seed), work_dir=Path(work) / "growth")
+    controller = MaxPressure()
+    env.reset(seed=seed)
+    controller.reset(env)
+    samples: list[tuple[float, float]] = []
+    while env.agents:
+        env.step(controller.act(env))
+        if env.elapsed_s % 1000.0 < env.config.timing.control_step_s:
+            samples.append((env.elapsed_s, current_rss_mb()))
+    env.close()
+    return {"samples": samples, "rss_mb": peak_rss_mb()}
+
+
 def section_memory(seconds: float, seed: int) -> None:
     print(f"\n== memory: S2R2L training episode of {seconds:g} s, thesis config, every replay buffer full")
     with tempfile.TemporaryDirectory() as work:
@@ -533,6 +561,13 @@ def section_memory(seconds: float, seed: int) -> None:
     print(
         f"{r['learners']} learners x {r['capacity']:.0f} transitions: buffers {r['buffer_mb']:.0f} MB, "
         f"peak RSS of the training process {r['rss_mb']:.0f} MB (target < 2048 MB: {verdict}), {r['wall_s']:.0f} s wall"
+    )
+    with tempfile.TemporaryDirectory() as work:
+        g = in_child(env_memory_growth, seconds, seed, work)
+    (t0, m0), (t1, m1) = g["samples"][0], g["samples"][-1]
+    print(
+        f"the env alone, thesis grid test demand, Max Pressure, {seconds:g} s: resident {m0:.0f} MB at {t0:.0f} s, "
+        f"{m1:.0f} MB at {t1:.0f} s ({1000 * (m1 - m0) / max(t1 - t0, 1):.1f} MB per 1000 simulated s), peak {g['rss_mb']:.0f} MB"
     )
 
 
@@ -622,7 +657,7 @@ def main() -> int:
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
     p.add_argument("--scaling", type=int, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
     p.add_argument("--scaling-seconds", type=float, default=1500.0, help="episode length of the scaling runs (default 1500)")
-    p.add_argument("--memory-seconds", type=float, default=1300.0, help="training episode with full buffers (default 1300)")
+    p.add_argument("--memory-seconds", type=float, default=20000.0, help="training episode with full buffers, and the env alone (default 20000: the thesis's)")
     p.add_argument("--sweep-runs", type=int, default=4, help="runs in the sweep of the parallel section (default 4)")
     p.add_argument("--sweep-seconds", type=float, default=1800.0, help="episode length of each sweep run (default 1800)")
     p.add_argument("--train-episodes", type=int, default=2, help="training episodes for K = 1 vs 2 (default 2)")
