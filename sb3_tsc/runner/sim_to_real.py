@@ -1,0 +1,282 @@
+"""Moving policies trained in simulation to a "real" network, one real episode at a time.
+
+Read top to bottom (:func:`fine_tune`):
+
+    evaluate the policies in "real" (greedy): the curve's point 0 (zero-shot transfer)
+    for each of R rounds:
+        deploy the policies in "real" for one episode, parameters fixed, actions sampled
+        per agent: fit the real action-value critic to that episode's returns
+        the samples to learn from:
+            real-only:  that real episode's decisions
+            importance: N simulated episodes of the same policies (thesis 6.3 to 6.6)
+        per agent: update the policy from the samples, each weighted by its importance ratio
+          and its real advantage, clipped and stopped at the trust range
+        evaluate the policies in "real" (greedy): the curve's point r
+
+Named choices (the thesis leaves them open): the real episode samples its actions (it is the
+data of the real policy's advantage); the samples' advantages are standardised per update, as
+PPO does; returns after an episode's last decision are cut (no bootstrap); the simulator samples
+with the policy of the round's start, so the ratio starts at 1 and the trust range bounds how
+far a round moves; the greedy evaluation episodes use their own seeds and are not data.
+Everything of :mod:`sb3_tsc.learners.importance`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch as th
+from pettingzoo.utils.wrappers import BaseParallelWrapper
+
+from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
+from sb3_tsc.learners.importance import discounted_returns, fit_real_critic, importance_update, real_advantages
+from sb3_tsc.metrics import write_json
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.evaluation import run_episode
+
+METHODS = ("zero-shot", "real-only", "importance")
+
+
+@dataclass(frozen=True)
+class FineTuneConfig:
+    """How policies trained in simulation are fine-tuned for "real".
+
+    Parameters
+    ----------
+    method:
+        ``zero-shot`` (no update), ``real-only`` (learn from the real episodes alone) or
+        ``importance`` (learn from simulated episodes weighted by the importance ratio).
+    real_episodes:
+        R, the real episodes used.
+    sim_episodes:
+        N, simulated episodes per round (``importance``).
+    gamma:
+        Discount per control step of the real returns.
+    clip_range, target_kl, epochs, batch_size, learning_rate:
+        The importance-sampled update (:func:`~sb3_tsc.learners.importance.importance_update`).
+    critic_hidden, critic_epochs:
+        The real critic (:func:`~sb3_tsc.learners.importance.fit_real_critic`).
+    seed:
+        Seed of the episodes, critics and minibatches.
+    """
+
+    method: str = "importance"
+    real_episodes: int = 3
+    sim_episodes: int = 2
+    gamma: float = 0.99
+    clip_range: float = 0.2
+    target_kl: float | None = 0.02
+    epochs: int = 10
+    batch_size: int = 64
+    learning_rate: float = 3e-4
+    critic_hidden: tuple[int, ...] = (64, 64)
+    critic_epochs: int = 100
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_setting_types(self, "fine_tune")
+        object.__setattr__(self, "critic_hidden", tuple(int(h) for h in self.critic_hidden))
+        if self.method not in METHODS:
+            raise ConfigError(f"unknown fine-tuning method '{self.method}'; choose one of {', '.join(METHODS)}")
+        for name in ("real_episodes", "sim_episodes", "epochs", "batch_size", "critic_epochs"):
+            if getattr(self, name) < (0 if name == "real_episodes" else 1):
+                raise ConfigError(f"fine_tune setting {name}={getattr(self, name)} is too small; give a positive count")
+        if not 0.0 < self.gamma <= 1.0 or self.clip_range <= 0 or self.learning_rate <= 0:
+            raise ConfigError("fine_tune settings gamma (0, 1], clip_range and learning_rate must be positive")
+        if self.seed < 0:
+            raise ConfigError(f"fine_tune setting seed={self.seed} is negative; give a seed >= 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["critic_hidden"] = list(self.critic_hidden)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "FineTuneConfig":
+        reject_unknown_keys({f for f in cls.__dataclass_fields__}, data, "fine_tune")
+        return cls(**data)
+
+
+@dataclass
+class Decisions:
+    """One agent's decisions in one episode: what it saw and chose, the acting policy's
+    log-probability, the discounted reward until its next decision and the discount to it."""
+
+    obs: list[np.ndarray] = field(default_factory=list)
+    actions: list[int] = field(default_factory=list)
+    log_prob: list[float] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+    discounts: list[float] = field(default_factory=list)
+
+    def returns(self) -> np.ndarray:
+        return discounted_returns(self.rewards, self.discounts)
+
+    def extend(self, other: "Decisions") -> None:
+        for name in ("obs", "actions", "log_prob", "rewards", "discounts"):
+            getattr(self, name).extend(getattr(other, name))
+
+
+class DecisionRecorder(BaseParallelWrapper):
+    """Records every agent's decisions (steps where its request decides the next stage).
+
+    Parameters
+    ----------
+    env:
+        The scheme-wrapped env (rewards as the learners see them).
+    gamma:
+        Discount per control step.
+    log_probs:
+        Filled by the acting function with each agent's log-probability of its last action.
+    """
+
+    def __init__(self, env: Any, gamma: float, log_probs: dict[str, float]) -> None:
+        super().__init__(env)
+        self.gamma = gamma
+        self.log_probs = log_probs
+        self.decisions: dict[str, Decisions] = {}
+
+    def reset(self, seed=None, options=None):
+        obs, infos = self.env.reset(seed=seed, options=options)
+        self.decisions = {a: Decisions() for a in self.env.possible_agents}
+        self._obs, self._deciding = obs, {a: bool(infos[a].get("decision", True)) for a in obs}
+        self._open: dict[str, float] = {}  # agent -> discount of its open decision's next reward
+        return obs, infos
+
+    def step(self, actions):
+        for a, deciding in self._deciding.items():
+            if deciding and a in actions:
+                d = self.decisions[a]
+                if a in self._open:
+                    d.discounts[-1] = self._open[a]  # gamma ** (control steps to this decision)
+                d.obs.append(np.asarray(self._obs[a]))
+                d.actions.append(int(actions[a]))
+                d.log_prob.append(float(self.log_probs.get(a, 0.0)))
+                d.rewards.append(0.0)
+                d.discounts.append(0.0)
+                self._open[a] = 1.0
+        obs, rewards, terms, truncs, infos = self.env.step(actions)
+        for a, weight in self._open.items():
+            self.decisions[a].rewards[-1] += weight * float(rewards.get(a, 0.0))
+            self._open[a] = weight * self.gamma
+        self._obs = obs
+        self._deciding = {a: bool(infos[a].get("decision", True)) for a in obs}
+        return obs, rewards, terms, truncs, infos
+
+
+def acting(policies: dict[str, Any], deterministic: bool, log_probs: dict[str, float]) -> Callable[[dict[str, np.ndarray]], dict[str, int]]:
+    """Observations -> each agent's action from its SB3 policy (sampled or greedy), keeping the
+    log-probability of each action in ``log_probs``."""
+
+    def choose(obs: dict[str, np.ndarray]) -> dict[str, int]:
+        actions = {}
+        with th.no_grad():
+            for a, o in obs.items():
+                dist = policies[a].get_distribution(th.as_tensor(o, dtype=th.float32)[None])
+                action = dist.get_actions(deterministic=deterministic)
+                log_probs[a] = float(dist.log_prob(action))
+                actions[a] = int(action.item())
+        return actions
+
+    return choose
+
+
+def play(
+    policies: dict[str, Any],
+    train_cfg: TrainConfig,
+    scenario: Any,
+    env_cfg: Any,
+    out: Path,
+    label: str,
+    seed: int,
+    deterministic: bool,
+    gamma: float,
+    factory: EnvFactory,
+) -> tuple[dict[str, Any], dict[str, Decisions]]:
+    """One recorded episode of the policies in ``scenario``: its summary and every agent's decisions."""
+    out.mkdir(parents=True, exist_ok=True)
+    log_probs: dict[str, float] = {}
+    env = DecisionRecorder(factory.evaluation(train_cfg, scenario, env_cfg, out / "sumo"), gamma, log_probs)
+    summary = run_episode(env, acting(policies, deterministic, log_probs), label, out, {"controller": label, "seed": seed}, seed, progress=False)
+    return summary, env.decisions
+
+
+def update_policies(policies: dict[str, Any], real: dict[str, Decisions], samples: dict[str, Decisions], config: FineTuneConfig, round_seed: int) -> dict[str, dict[str, float]]:
+    """Per agent: fit the real critic on ``real``, then update its policy from ``samples``."""
+    stats = {}
+    for k, (a, policy) in enumerate(policies.items()):
+        r, s = real[a], samples[a]
+        if len(r.actions) < 2 or len(s.actions) < 2:
+            continue  # an agent that never had a choice has nothing to learn from
+        n_actions = int(policy.action_space.n)
+        critic = fit_real_critic(np.stack(r.obs), np.array(r.actions), r.returns(), n_actions, config.critic_hidden, config.critic_epochs, seed=round_seed + k)
+        obs, actions = np.stack(s.obs), np.array(s.actions)
+        advantages = real_advantages(critic, policy, obs, actions)
+        advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        result = importance_update(
+            policy, obs, actions, np.array(s.log_prob), advantages, config.clip_range, config.target_kl,
+            config.epochs, config.batch_size, config.learning_rate, seed=round_seed + k,
+        )  # fmt: skip
+        stats[a] = asdict(result)
+    return stats
+
+
+def fine_tune(
+    policies: dict[str, Any],
+    train_cfg: TrainConfig,
+    sim_scenario: Any,
+    real_scenario: Any,
+    env_cfg: Any,
+    config: FineTuneConfig,
+    out_dir: str | Path,
+    factory: EnvFactory | None = None,
+) -> list[dict[str, Any]]:
+    """Fine-tune ``policies`` (agent -> SB3 ActorCriticPolicy, changed in place) for ``real_scenario``;
+    return the curve: the greedy "real" summary after 0..R real episodes.
+
+    Parameters
+    ----------
+    policies:
+        The policies trained in simulation.
+    train_cfg:
+        Their training configuration (scheme and weights of the env stack).
+    sim_scenario, real_scenario:
+        The simulator and the stand-in for reality (a ``reality`` scenario).
+    env_cfg:
+        Environment settings of every episode.
+    config:
+        The method and its settings.
+    out_dir:
+        Every episode's run folder, the per-round update statistics and the curve.
+    """
+    factory = factory or EnvFactory()
+    out = Path(out_dir)
+    base = 1_000_003 * (config.seed + 1)  # episode seeds of this run, apart from training's
+    curve = []
+
+    def evaluate(round_: int) -> None:
+        summary, _ = play(policies, train_cfg, real_scenario, env_cfg, out / f"round{round_}" / "evaluation", f"{config.method} after {round_}", base + 7, True, config.gamma, factory)
+        curve.append({"real_episodes": round_, **summary})
+        write_json(out / "curve.json", {"config": config.to_dict(), "curve": curve})
+
+    evaluate(0)
+    rounds = 0 if config.method == "zero-shot" else config.real_episodes
+    for r in range(1, rounds + 1):
+        folder = out / f"round{r}"
+        _, real = play(policies, train_cfg, real_scenario, env_cfg, folder / "real", "real episode", base + 100 * r, False, config.gamma, factory)
+        if config.method == "real-only":
+            samples = real
+        else:
+            samples = {a: Decisions() for a in policies}
+            for n in range(config.sim_episodes):
+                _, simulated = play(policies, train_cfg, sim_scenario, env_cfg, folder / f"sim{n}", "simulated episode", base + 100 * r + 1 + n, False, config.gamma, factory)
+                for a, d in simulated.items():
+                    samples[a].extend(d)
+        stats = update_policies(policies, real, samples, config, base + r)
+        write_json(folder / "update.json", stats)
+        th.save({a: p.state_dict() for a, p in policies.items()}, folder / "policies.pt")
+        evaluate(r)
+    return curve
