@@ -2,12 +2,14 @@
 
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.env import TrafficSignalEnv
+from sb3_tsc.env.sensing import SensingNoise
 from sb3_tsc.env.signals import SignalTiming, StageTimer, transition_states
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 
 __all__ = [
     "EnvConfig",
     "TrafficSignalEnv",
+    "SensingNoise",
     "SignalTiming",
     "StageTimer",
     "transition_states",

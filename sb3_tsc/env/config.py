@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from sb3_tsc.env.sensing import SensingNoise
 from sb3_tsc.env.signals import SignalTiming
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 
@@ -56,6 +57,11 @@ class EnvConfig:
         The thesis grid's program has 3 s yellow, the thesis's.
     sumo_args:
         Extra SUMO command-line options.
+    sensing:
+        Imperfect detectors: missed vehicles and count noise in what the env reads from the
+        sensed lanes (observations, rewards, the queues and turning counts controllers read),
+        never in the network-wide truth or the metrics (a
+        :class:`~sb3_tsc.env.sensing.SensingNoise` or its settings as a dict; None: perfect).
     """
 
     timing: SignalTiming = field(default_factory=SignalTiming)
@@ -72,9 +78,14 @@ class EnvConfig:
     program_id: str | None = None
     clearance_from_program: bool = True
     sumo_args: tuple[str, ...] = ()
+    sensing: SensingNoise | None = None
 
     def __post_init__(self) -> None:
         check_setting_types(self, "env")
+        if isinstance(self.sensing, dict):
+            object.__setattr__(self, "sensing", SensingNoise.from_dict(self.sensing))
+        if self.sensing is not None and not isinstance(self.sensing, SensingNoise):
+            raise ConfigError(f"env setting sensing={self.sensing!r} is not a table of settings; write [sensing] with miss_rate, count_noise_sd and seed, or leave it out")
         if self.episode_s <= 0:
             raise ConfigError(f"episode_s={self.episode_s} is not positive; give a duration > 0 s")
         if not 0 <= self.seed < 2**32:
@@ -98,6 +109,10 @@ class EnvConfig:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["sumo_args"] = list(self.sumo_args)
+        if self.sensing is None:
+            del d["sensing"]  # a run with perfect detectors saves the configuration it always saved
+        else:
+            d["sensing"] = self.sensing.to_dict()
         return d
 
     @classmethod

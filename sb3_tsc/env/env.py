@@ -33,6 +33,7 @@ from pettingzoo import ParallelEnv
 
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
+from sb3_tsc.env.sensing import fit_detectors, zone_mean_waits
 from sb3_tsc.env.signals import StageTimer
 from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
@@ -110,6 +111,8 @@ class TrafficSignalEnv(ParallelEnv):
         # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
         self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
+        # imperfect detectors (None: the readings are the probe's, exactly)
+        self.probe, self.detectors = fit_detectors(self.probe, self.config.sensing)
         self._n_stages = {a: s.n_stages for a, s in self.lights.items()}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
@@ -372,10 +375,15 @@ class TrafficSignalEnv(ParallelEnv):
         self._run_to(t0 + timing.control_step_s)
 
     def _read(self) -> None:
-        snap = self.probe.read()
+        snap = truth = self.probe.read()
+        if self.detectors is not None:
+            # observations, rewards and controllers get what the detectors report
+            snap = self.detectors.sense(truth, self._episode_seed)
         self.snapshot = snap
         delays = self.zones.update(snap.lane_ids, snap.accumulated_wait_s)
-        agent_queues = (self._agent_sum @ snap.lane_halting).tolist()
+        if snap is not truth:  # while the metrics stay what is on the lanes
+            delays = zone_mean_waits(self._agent_lane_idx, truth.lane_ids, truth.accumulated_wait_s)
+        agent_queues = (self._agent_sum @ truth.lane_halting).tolist()
         total_queue = float(sum(agent_queues))
         metrics: dict[str, float] = {}
         for (delay_key, queue_key), delay, queue in zip(self._metric_keys, delays.values(), agent_queues):

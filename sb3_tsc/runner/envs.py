@@ -5,7 +5,8 @@
     scenario -> env                                         rule-based controllers
 
 * env: :class:`~sb3_tsc.env.TrafficSignalEnv` (or any ParallelEnv class handed to the factory),
-  with Max Pressure as its warm-up controller;
+  with Max Pressure as its warm-up controller, and the detector faults of the scenario's reality
+  as its ``EnvConfig.sensing`` (:func:`env_config_for`);
 * scheme: IDQL / S2RL / S2R2L observations and rewards (:mod:`sb3_tsc.wrappers`);
 * monitor: :class:`~sb3_tsc.runner.monitor.EpisodeMonitor` (episode seeds, metrics, summary);
 * reward scale: SuperSuit's ``reward_lambda_v0``, above the monitor so that logged reward sums
@@ -17,14 +18,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable
 
 from pettingzoo import ParallelEnv
 
 from sb3_tsc.controllers import MaxPressure
-from sb3_tsc.env import EnvConfig, TrafficSignalEnv
+from sb3_tsc.env import EnvConfig, SensingNoise, TrafficSignalEnv
+from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.monitor import EpisodeMonitor
 from sb3_tsc.scenario import ScenarioConfig
@@ -74,6 +76,30 @@ def as_scenario(scenario: Any) -> Any:
     return scenario.build() if isinstance(scenario, ScenarioConfig) else scenario
 
 
+def env_config_for(scenario: Any, config: EnvConfig) -> EnvConfig:
+    """``config`` with the sensing of the scenario's reality, if it has one with detector faults:
+    the one place where the reality's sensing settings become the env's.
+
+    Parameters
+    ----------
+    scenario:
+        A :class:`ScenarioConfig` or a scenario object (its ``reality``, if any, is read).
+    config:
+        The run's env settings.
+    """
+    reality = getattr(scenario, "reality", None)
+    settings = reality.sensing_settings() if reality is not None else None
+    if settings is None:
+        return config
+    sensing = SensingNoise(**settings)
+    if config.sensing is not None and config.sensing != sensing:
+        raise ConfigError(
+            f"the env's sensing {config.sensing.to_dict()} and the scenario reality's {sensing.to_dict()} "
+            "both set the detector faults; keep one (drop [env.sensing] or the reality's miss_rate/count_noise_sd)"
+        )
+    return replace(config, sensing=sensing)
+
+
 @dataclass
 class TrainingStack:
     """The layers of a training env; ``top`` is what the learners step."""
@@ -111,7 +137,7 @@ class EnvFactory:
     def env(self, scenario: Any, config: EnvConfig, work_dir: str | Path | None = None, tripinfo: bool = True) -> Any:
         """The simulation env alone (rule-based controllers)."""
         warmup = self.warmup_controller() if self.warmup_controller is not None else None
-        return self.env_class(as_scenario(scenario), config, work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)
+        return self.env_class(as_scenario(scenario), env_config_for(scenario, config), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)
 
     def training(self, config: TrainConfig, work_dir: str | Path, scenario: Any = None, first_episode: int = 0) -> TrainingStack:
         """The training stack in ``work_dir/sumo``; the scenario defaults to the run's grid and train demand."""
@@ -139,7 +165,8 @@ def make_env(
     Parameters
     ----------
     scenario:
-        A ``GridScenario``, ``FileScenario`` or :class:`ScenarioConfig`.
+        A ``GridScenario``, ``FileScenario`` or :class:`ScenarioConfig` (its reality's detector
+        faults become the env's sensing).
     config:
         Environment settings (default :class:`~sb3_tsc.env.EnvConfig`).
     work_dir:
@@ -150,4 +177,4 @@ def make_env(
         Controller of the warm-up (default: a new Max Pressure).
     """
     warmup = warmup_controller if warmup_controller is not None else MaxPressure()
-    return TrafficSignalEnv(as_scenario(scenario), config or EnvConfig(), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)
+    return TrafficSignalEnv(as_scenario(scenario), env_config_for(scenario, config or EnvConfig()), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)

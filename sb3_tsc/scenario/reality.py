@@ -16,6 +16,13 @@ Demand
     exp(N(0, s)) and renormalises, so the total demand is unchanged; ``demand_level`` then
     multiplies every rate; ``time_profile`` reshapes the schedule over the episode (see
     :data:`TIME_PROFILES`).
+Sensing
+    ``miss_rate`` (probability in [0, 1) that a lane's detector misses a vehicle, persistently
+    while it is in that lane's zone) and ``count_noise_sd`` (Gaussian noise, in vehicles, on each
+    lane's count and halting count) make the detectors imperfect. They change no SUMO input file:
+    the runner hands them to the env as its ``EnvConfig.sensing``, seeded from ``seed``, and they
+    apply where the env reads its sensors (observations, rewards, the queues controllers read),
+    never to the network-wide metrics or SUMO's outputs.
 
 This module holds the settings and the draws; ``demand.py`` applies them to the built-in grid and
 ``reality_files.py`` to a user's own route files.
@@ -79,6 +86,10 @@ class RealityConfig:
         Standard deviation of the log of each OD pair's factor (>= 0; 0: none).
     time_profile:
         A name of :data:`TIME_PROFILES` (None: the schedule's own shape).
+    miss_rate:
+        Sensing: probability in [0, 1) that a detector misses a vehicle (0: none missed).
+    count_noise_sd:
+        Sensing: standard deviation of the noise on each lane's counts, in vehicles (>= 0).
     """
 
     seed: int = 0
@@ -93,6 +104,8 @@ class RealityConfig:
     demand_level: float = 1.0
     od_weight_spread: float = 0.0
     time_profile: str | None = None
+    miss_rate: float = 0.0
+    count_noise_sd: float = 0.0
 
     def __post_init__(self) -> None:
         check_setting_types(self, "reality")
@@ -114,12 +127,19 @@ class RealityConfig:
             raise ConfigError(f"reality setting driver_types={self.driver_types} is below 1; give the number of driver types to draw, e.g. 10")
         if self.time_profile is not None and self.time_profile not in TIME_PROFILES:
             raise ConfigError(f"unknown reality time_profile '{self.time_profile}'; choose one of {', '.join(TIME_PROFILES)}, or leave it out")
+        if not 0.0 <= self.miss_rate < 1.0:
+            raise ConfigError(f"reality setting miss_rate={self.miss_rate} is outside [0, 1); give the probability that a detector misses a vehicle, e.g. 0.1")
+        if self.count_noise_sd < 0:
+            raise ConfigError(f"reality setting count_noise_sd={self.count_noise_sd} is negative; give a standard deviation in vehicles >= 0, e.g. 0.5")
 
     # -- what it changes --------------------------------------------------------------------------
     @property
     def is_identity(self) -> bool:
         """True when it changes nothing (the seed and ``driver_types`` alone change nothing)."""
-        return not self.changes_drivers and self.demand_level == 1.0 and self.od_weight_spread == 0.0 and self.time_profile is None
+        return (
+            not self.changes_drivers and not self.changes_sensing
+            and self.demand_level == 1.0 and self.od_weight_spread == 0.0 and self.time_profile is None
+        )
 
     @property
     def changes_drivers(self) -> bool:
@@ -128,6 +148,17 @@ class RealityConfig:
     @property
     def changes_od_weights(self) -> bool:
         return self.od_weight_spread > 0.0
+
+    @property
+    def changes_sensing(self) -> bool:
+        return self.miss_rate > 0.0 or self.count_noise_sd > 0.0
+
+    def sensing_settings(self) -> dict[str, float | int] | None:
+        """The detector faults as the env's sensing settings (``miss_rate``, ``count_noise_sd``,
+        ``seed``), or None when the detectors are perfect."""
+        if not self.changes_sensing:
+            return None
+        return {"miss_rate": float(self.miss_rate), "count_noise_sd": float(self.count_noise_sd), "seed": int(self.seed)}
 
     def driver_values(self) -> dict[str, float]:
         """SUMO attribute -> value of the driver parameters that are given."""
