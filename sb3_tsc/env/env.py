@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -231,7 +232,7 @@ class TrafficSignalEnv(ParallelEnv):
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self._episode_seed = int(self._rng.integers(0, 2**31 - 1))
-        api = self.sim.start(self.sumo_command_args(self._episode_seed))
+        api = self.sim.start(self.sumo_command_args(self._episode_seed, self._episode_inputs(self._episode_seed)))
         self.begin_s = float(api.simulation.getTime())
         self.probe.attach(api)
         self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
@@ -289,10 +290,20 @@ class TrafficSignalEnv(ParallelEnv):
         return None
 
     # -- helpers ----------------------------------------------------------------------------------
-    def sumo_command_args(self, seed: int) -> list[str]:
-        """SUMO's command line (without the binary) for an episode with SUMO seed ``seed``."""
+    def _episode_inputs(self, seed: int) -> Any:
+        """The SUMO inputs of the episode with seed ``seed``: the scenario's, or, when the scenario
+        draws its reality per episode (domain randomisation), that episode's route files."""
+        if getattr(self.scenario, "randomise", None) is None:
+            return self.inputs
+        drawn = self.scenario.for_episode(seed).materialise(self.work_dir / "episode", self.config.episode_s)
+        # the same network and the env's own programs; only the demand and drivers are drawn
+        return replace(drawn, net_file=self.inputs.net_file, additional_files=list(self.inputs.additional_files))
+
+    def sumo_command_args(self, seed: int, inputs: Any = None) -> list[str]:
+        """SUMO's command line (without the binary) for an episode with SUMO seed ``seed``
+        (``inputs``: other SUMO inputs than the scenario's own)."""
         c = self.config
-        args = self.inputs.command_args() + [
+        args = (inputs or self.inputs).command_args() + [
             "--seed", str(seed),
             "--no-step-log", "true",
             "--no-warnings", "true",

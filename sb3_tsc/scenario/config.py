@@ -11,6 +11,7 @@ from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
 from sb3_tsc.scenario.inputs import FileScenario, GridScenario, sumocfg_times
+from sb3_tsc.scenario.randomisation import RealityRanges
 from sb3_tsc.scenario.reality import RealityConfig
 
 
@@ -35,6 +36,9 @@ class ScenarioConfig:
     reality:
         A stand-in for the real world: driver behaviour and demand perturbed, seeded (a
         :class:`~sb3_tsc.scenario.reality.RealityConfig` or its settings as a dict; None: none).
+    randomise:
+        Domain randomisation instead: each episode draws its reality from these ranges (a
+        :class:`~sb3_tsc.scenario.randomisation.RealityRanges` or a dict; None: none).
     """
 
     rows: int = 4
@@ -47,11 +51,16 @@ class ScenarioConfig:
     routes: tuple[str, ...] = ()
     sumocfg: str | None = None
     reality: RealityConfig | None = None
+    randomise: RealityRanges | None = None
 
     def __post_init__(self) -> None:
         check_setting_types(self, "scenario")
         if isinstance(self.reality, dict):
             object.__setattr__(self, "reality", RealityConfig.from_dict(self.reality))
+        if isinstance(self.randomise, dict):
+            object.__setattr__(self, "randomise", RealityRanges.from_dict(self.randomise))
+        if self.reality is not None and self.randomise is not None:
+            raise ConfigError("scenario has both reality and randomise; give one (randomise draws a reality per episode)")
         object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
         if self.probabilities is not None:
             if not all(isinstance(p, numbers.Real) and not isinstance(p, bool) and math.isfinite(p) for p in self.probabilities):
@@ -82,21 +91,22 @@ class ScenarioConfig:
     def build(self) -> GridScenario | FileScenario:
         """The scenario object (files are checked here)."""
         if self.uses_files:
-            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg, reality=self.reality)
+            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg, reality=self.reality, randomise=self.randomise)
         demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
         changes = {k: v for k, v in (("reading", self.reading), ("scale", self.demand_scale)) if v is not None}
         if changes:
             demand = replace(demand, **changes)
-        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand, reality=self.reality)
+        return GridScenario(spec=GridSpec(rows=self.rows, cols=self.cols), demand=demand, reality=self.reality, randomise=self.randomise)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["routes"] = list(self.routes)
         d["probabilities"] = list(self.probabilities) if self.probabilities is not None else None
-        if self.reality is None:
-            del d["reality"]  # a run without one saves the configuration it always saved
-        else:
-            d["reality"] = self.reality.to_dict()
+        for name in ("reality", "randomise"):
+            if getattr(self, name) is None:
+                del d[name]  # a run without one saves the configuration it always saved
+            else:
+                d[name] = getattr(self, name).to_dict()
         return d
 
     @classmethod

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from sb3_tsc.errors import ScenarioError
 from sb3_tsc.scenario.demand import TEST_SCHEDULE, DemandSchedule, VehicleSpec, period_pair_probabilities, write_demand
 from sb3_tsc.scenario.grid import GridSpec, build_grid
+from sb3_tsc.scenario.randomisation import RealityRanges
 from sb3_tsc.scenario.reality import RealityConfig
 from sb3_tsc.scenario.reality_files import perturb_route_files
 from sb3_tsc.sumo_tools import check_sumo_xml
@@ -58,12 +59,19 @@ class GridScenario:
         Vehicle type.
     reality:
         Driver behaviour and demand perturbations written into the route file (None: none).
+    randomise:
+        Domain randomisation: each episode's reality drawn from these ranges (:meth:`for_episode`).
     """
 
     spec: GridSpec = field(default_factory=GridSpec)
     demand: DemandSchedule = TEST_SCHEDULE
     vehicle: VehicleSpec = field(default_factory=VehicleSpec)
     reality: RealityConfig | None = None
+    randomise: RealityRanges | None = None
+
+    def for_episode(self, seed: int) -> "GridScenario":
+        """The scenario of the episode with seed ``seed``: with a reality drawn when randomised."""
+        return self if self.randomise is None else replace(self, reality=self.randomise.draw(seed), randomise=None)
 
     def __post_init__(self) -> None:
         if self.reality is not None:
@@ -100,6 +108,7 @@ class GridScenario:
                 "emission_class": self.vehicle.emission_class,
             },
             **_reality_description(self.reality),
+            **_randomise_description(self.randomise),
         }
 
 
@@ -118,12 +127,19 @@ class FileScenario:
     reality:
         Driver behaviour and demand perturbations: perturbed copies of the route files and
         ``--scale`` (None: the files as they are). See :mod:`~sb3_tsc.scenario.reality_files`.
+    randomise:
+        Domain randomisation: each episode's reality drawn from these ranges (:meth:`for_episode`).
     """
 
     net_file: str | Path | None = None
     route_files: list[str | Path] = field(default_factory=list)
     sumocfg: str | Path | None = None
     reality: RealityConfig | None = None
+    randomise: RealityRanges | None = None
+
+    def for_episode(self, seed: int) -> "FileScenario":
+        """The scenario of the episode with seed ``seed``: with a reality drawn when randomised."""
+        return self if self.randomise is None else replace(self, reality=self.randomise.draw(seed), randomise=None)
 
     def __post_init__(self) -> None:
         if self.reality is not None:
@@ -170,7 +186,12 @@ class FileScenario:
             "route_files": [str(p) for p in self.route_files],
             "sumocfg": str(self.sumocfg) if self.sumocfg else None,
             **_reality_description(self.reality),
+            **_randomise_description(self.randomise),
         }
+
+
+def _randomise_description(randomise: RealityRanges | None) -> dict:
+    return {} if randomise is None else {"randomise": randomise.to_dict()}
 
 
 def _reality_description(reality: RealityConfig | None) -> dict:
