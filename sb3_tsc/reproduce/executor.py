@@ -21,6 +21,7 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.runsets import NETWORK_FILES, RunSpec
+from sb3_tsc.reproduce.sim2real import execute_fine_tune
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, load_config, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 from sb3_tsc.scenario.generated import generate_network, random_trips
@@ -94,8 +95,14 @@ def run_scenario(params: dict[str, Any], demand: str, rows: int = 4, cols: int =
     """The run's own files, or the built-in grid with ``demand``, read as the run's parameters say."""
     files = params.get("files")
     if files:
-        return ScenarioConfig(net=files.get("net"), routes=tuple(files.get("routes", ())), sumocfg=files.get("sumocfg"))
-    return ScenarioConfig(rows=rows, cols=cols, demand=demand, reading=params.get("reading"), demand_scale=params.get("demand_scale"))
+        return ScenarioConfig(
+            net=files.get("net"), routes=tuple(files.get("routes", ())), sumocfg=files.get("sumocfg"),
+            reality=params.get("reality"), randomise=params.get("randomise"),
+        )  # fmt: skip
+    return ScenarioConfig(
+        rows=rows, cols=cols, demand=demand, reading=params.get("reading"), demand_scale=params.get("demand_scale"),
+        reality=params.get("reality"), randomise=params.get("randomise"),
+    )  # fmt: skip
 
 
 def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
@@ -109,6 +116,8 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
         p = run.params
         net = generate_network(out / NETWORK_FILES[0], p["netgenerate"])
         random_trips(net, out / NETWORK_FILES[1], p["seconds"], p["trip_period_s"], p["seed"])
+    elif run.kind == "fine-tune":
+        execute_fine_tune(run, Path(root), run_scenario)
     elif run.kind == "train" and latest_checkpoint(out) is not None:
         config = TrainConfig.from_dict(load_runner_state(latest_checkpoint(out))["config"])
         # runs checkpointed before trainings saved their scenario get it from the plan

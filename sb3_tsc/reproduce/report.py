@@ -19,6 +19,7 @@ from sb3_tsc.reproduce.calibration import report_calibration
 from sb3_tsc.reproduce.headline import report_headline
 from sb3_tsc.reproduce.networks import report_networks
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
+from sb3_tsc.reproduce.sim2real import report_sim2real
 from sb3_tsc.reproduce.tables import (
     BASELINES,
     METRICS,
@@ -452,6 +453,7 @@ REPORTS = {
     "sensitivity": report_sensitivity,
     "tsne": report_tsne,
     "networks": report_networks,
+    "sim2real": report_sim2real,
 }
 
 

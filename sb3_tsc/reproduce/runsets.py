@@ -9,49 +9,16 @@ evaluate the runs of ``training/`` (and ``weights/`` trains its own S2R2L per we
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError
+from sb3_tsc.reproduce.sim2real import sim2real_runs
+from sb3_tsc.reproduce.specs import RunSpec, Scale
 from sb3_tsc.scenario import TEST_SCHEDULE
 
-EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks")
-KINDS = ("train", "evaluate", "controller", "network")
-
-
-@dataclass(frozen=True)
-class Scale:
-    """Episode lengths, episode count and seeds of a scale."""
-
-    name: str
-    train_episode_s: float
-    train_episodes: int
-    eval_episode_s: float
-    seeds: tuple[int, ...]
-
-    def describe(self) -> str:
-        return (
-            f"scale '{self.name}': {self.train_episodes} training episodes of {self.train_episode_s:g} s "
-            f"(train demand), evaluation episodes of {self.eval_episode_s:g} s (test demand), "
-            f"seeds [{', '.join(str(s) for s in self.seeds)}]"
-        )
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One run of an experiment.
-
-    ``key`` is its folder relative to the results root; ``kind`` is ``train`` (a training run),
-    ``evaluate`` (greedy evaluation of the training run ``params['checkpoint']``), ``controller``
-    (a rule-based controller) or ``network`` (a network and its random trips made with SUMO's
-    tools); ``needs`` lists the keys that must finish first.
-    """
-
-    key: str
-    kind: str
-    params: dict[str, Any] = field(hash=False)
-    needs: tuple[str, ...] = ()
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks", "sim2real")
+KINDS = ("train", "evaluate", "controller", "network", "fine-tune")
 
 
 def load_plan(path: str | Path) -> dict[str, Any]:
@@ -184,6 +151,8 @@ def experiment_runs(name: str, scale: Scale, plan: dict[str, Any]) -> list[RunSp
         runs += calibration_runs(scale, plan)
     elif name == "networks":
         runs += network_runs(scale, plan)
+    elif name == "sim2real":
+        runs += sim2real_runs(scale, plan, seeds, demand)
     elif name == "weights":
         for config in sec["configs"]:
             for seed in seeds:

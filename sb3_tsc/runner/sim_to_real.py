@@ -41,6 +41,12 @@ from sb3_tsc.runner.evaluation import run_episode
 METHODS = ("zero-shot", "real-only", "importance")
 
 
+def real_evaluation_seed(seed: int) -> int:
+    """The episode seed of every greedy "real" evaluation of a run with ``seed`` (apart from the
+    seeds of training, validation and the real and simulated data episodes)."""
+    return 1_000_003 * (int(seed) + 1) + 7
+
+
 @dataclass(frozen=True)
 class FineTuneConfig:
     """How policies trained in simulation are fine-tuned for "real".
@@ -254,11 +260,11 @@ def fine_tune(
     """
     factory = factory or EnvFactory()
     out = Path(out_dir)
-    base = 1_000_003 * (config.seed + 1)  # episode seeds of this run, apart from training's
+    base = real_evaluation_seed(config.seed)  # the data episodes' seeds follow it
     curve = []
 
     def evaluate(round_: int) -> None:
-        summary, _ = play(policies, train_cfg, real_scenario, env_cfg, out / f"round{round_}" / "evaluation", f"{config.method} after {round_}", base + 7, True, config.gamma, factory)
+        summary, _ = play(policies, train_cfg, real_scenario, env_cfg, out / f"round{round_}" / "evaluation", f"{config.method} after {round_}", base, True, config.gamma, factory)
         curve.append({"real_episodes": round_, **summary})
         write_json(out / "curve.json", {"config": config.to_dict(), "curve": curve})
 

@@ -1,0 +1,178 @@
+"""Thesis chapter 6 as a run set: policies trained in simulation, moved to a "real" grid.
+
+``experiments/configs/reproduce.toml`` ``[sim2real]`` declares the stand-in for reality (a seeded
+reality perturbation of the test demand), the domain randomisation ranges, the PPO training
+configuration and the fine-tuning budget. Per seed, :func:`sim2real_runs` gives:
+
+* ``training/sim`` and ``training/randomised``: PPO agents trained in simulation (train demand),
+  the second over a reality drawn per episode (domain randomisation);
+* ``sim/ppo-test``: the simulation-trained agents on the scheme comparison's test episode, the
+  same as ``testing/``'s DQN schemes and controllers (do PPO agents learn?);
+* ``sim/<controller>``, ``sim/ppo``: the test demand as simulated, ``real/<controller>``: the same
+  episode in "real" (the reality gap);
+* ``real/<method>``: zero-shot, real-only and importance-sampled fine-tuning, and
+  ``real/randomised`` (domain randomisation, zero-shot), each a curve over 0..R real episodes.
+
+All "real" evaluation episodes of a seed share one SUMO seed
+(:func:`~sb3_tsc.runner.sim_to_real.real_evaluation_seed`), so every row compares like with like.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from sb3_tsc.errors import ConfigError
+from sb3_tsc.reproduce.specs import RunSpec, Scale
+from sb3_tsc.reproduce.tables import ci95, markdown_table, write_csv
+from sb3_tsc.runner.sim_to_real import METHODS, real_evaluation_seed
+
+ROOT = "sim_to_real"
+
+
+def _scaled(sec: dict[str, Any], key: str, scale: Scale) -> Any:
+    value = sec[key]
+    if isinstance(value, dict):
+        if scale.name not in value:
+            raise ConfigError(f"[sim2real] {key} names no value for scale '{scale.name}'; add one")
+        return value[scale.name]
+    return value
+
+
+def sim2real_runs(scale: Scale, plan: dict[str, Any], seeds: tuple[int, ...], demand: dict[str, Any]) -> list[RunSpec]:
+    """Every run of the experiment (see the module's description)."""
+    sec = plan.get("sim2real")
+    if not sec or "reality" not in sec or "randomise" not in sec:
+        raise ConfigError("the plan has no [sim2real] with [sim2real.reality] and [sim2real.randomise]; see experiments/configs/reproduce.toml")
+    real_s = float(_scaled(sec, "real_episode_s", scale))
+    reality, randomise = dict(sec["reality"]), dict(sec["randomise"])
+    tuning = {"real_episodes": int(sec["real_episodes"]), "sim_episodes": int(sec["sim_episodes"]), **sec.get("fine_tune", {})}
+    runs: list[RunSpec] = []
+    for seed in seeds:
+        base = f"{ROOT}/seed{seed}"
+        e = real_evaluation_seed(seed)
+        train = {"config": sec["config"], "scheme": sec["scheme"], "seed": seed, "episodes": scale.train_episodes, "episode_s": scale.train_episode_s, **demand}
+        sim_ckpt, dr_ckpt = f"{base}/training/sim", f"{base}/training/randomised"
+        runs.append(RunSpec(sim_ckpt, "train", train))
+        runs.append(RunSpec(dr_ckpt, "train", {**train, "randomise": randomise}))
+        runs.append(RunSpec(f"{base}/sim/ppo-test", "evaluate", {"checkpoint": sim_ckpt, "seconds": scale.eval_episode_s, "seed": seed, **demand}, (sim_ckpt,)))
+        runs.append(RunSpec(f"{base}/sim/ppo", "evaluate", {"checkpoint": sim_ckpt, "seconds": real_s, "seed": e, **demand}, (sim_ckpt,)))
+        for controller in sec["controllers"]:
+            runs.append(RunSpec(f"{base}/sim/{controller}", "controller", {"controller": controller, "seconds": real_s, "seed": e, **demand}))
+            runs.append(RunSpec(f"{base}/real/{controller}", "controller", {"controller": controller, "seconds": real_s, "seed": e, "reality": reality, **demand}))
+        for method in sec.get("methods", METHODS):
+            params = {"checkpoint": sim_ckpt, "method": method, "seconds": real_s, "seed": seed, "reality": reality, **tuning, **demand}
+            runs.append(RunSpec(f"{base}/real/{method}", "fine-tune", params, (sim_ckpt,)))
+        params = {"checkpoint": dr_ckpt, "method": "zero-shot", "seconds": real_s, "seed": seed, "reality": reality, **tuning, **demand}
+        runs.append(RunSpec(f"{base}/real/randomised", "fine-tune", params, (dr_ckpt,)))
+    return runs
+
+
+def execute_fine_tune(run: RunSpec, root: Path, scenario_of: Any) -> None:
+    """A ``fine-tune`` run: load the trained policies, fine-tune them for "real", write the curve.
+
+    ``scenario_of(params, demand, rows, cols)`` gives the run's scenario (the executor's reading).
+    """
+    from sb3_tsc.runner import checkpoint_config
+    from sb3_tsc.runner.checkpoint import load_learners, load_runner_state, resolve_checkpoint
+    from sb3_tsc.runner.config import TrainConfig
+    from sb3_tsc.runner.envs import EnvFactory
+    from sb3_tsc.runner.sim_to_real import FineTuneConfig, fine_tune
+
+    p = run.params
+    ckpt = resolve_checkpoint(root / p["checkpoint"])
+    train_cfg = TrainConfig.from_dict(load_runner_state(ckpt)["config"])
+    sim = scenario_of({k: v for k, v in p.items() if k != "reality"}, "test", train_cfg.rows, train_cfg.cols)
+    real = scenario_of(p, "test", train_cfg.rows, train_cfg.cols)
+    env_cfg = checkpoint_config(ckpt, scenario=sim, env={"episode_s": p["seconds"], "seed": real_evaluation_seed(p["seed"])}).env
+    factory = EnvFactory()
+    probe = factory.evaluation(train_cfg, sim, env_cfg, root / run.key / "spaces")
+    spaces = {a: (probe.observation_space(a), probe.action_space(a)) for a in probe.possible_agents}
+    probe.close()
+    models = load_learners(ckpt, spaces, load_buffers=False)
+    policies = {a: m.policy for a, m in models.items()}
+    config = FineTuneConfig.from_dict({"method": p["method"], "seed": p["seed"], "real_episodes": p["real_episodes"], "sim_episodes": p["sim_episodes"], **{k: v for k, v in p.items() if k in FineTuneConfig.__dataclass_fields__ and k not in ("method", "seed", "real_episodes", "sim_episodes")}})
+    fine_tune(policies, train_cfg, sim, real, env_cfg, config, root / run.key, factory)
+
+
+# -- the report --------------------------------------------------------------------------------
+
+QUANTITIES = (("mean_avg_delay_s", "delay (s)"), ("trip_delay_s", "trip delay (s)"), ("throughput_veh_h", "throughput (veh/h)"))
+
+
+def _summary(folder: Path) -> dict[str, Any] | None:
+    path = folder / "summary.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controllers: list[str]) -> list[dict[str, Any]]:
+    """Rows of the curves table: every method after 0..R real episodes, the controllers in "real"
+    and in simulation; mean and 95 % interval over the seeds of each quantity."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for seed in seeds:
+        base = root / ROOT / f"seed{seed}"
+        for method in [*methods, "randomised"]:
+            path = base / "real" / method / "curve.json"
+            if path.is_file():
+                for point in json.loads(path.read_text())["curve"]:
+                    groups.setdefault((method, str(point["real_episodes"])), []).append(point)
+        for world in ("real", "sim"):
+            for controller in [*controllers, *(["ppo"] if world == "sim" else [])]:
+                s = _summary(base / world / controller)
+                if s is not None:
+                    groups.setdefault((f"{controller} ({world})", "-"), []).append(s)
+    rows = []
+    for (name, episodes), summaries in groups.items():
+        row: dict[str, Any] = {"controller": name, "real_episodes": episodes, "seeds": len(summaries)}
+        for key, _label in QUANTITIES:
+            mean, half, _n = ci95(s[key] for s in summaries)
+            row[key], row[f"{key}_ci95"] = mean, half
+        rows.append(row)
+    return rows
+
+
+def report_sim2real(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+    """``sim_to_real/curves.csv``, ``curves.md`` and ``curves.png`` from the finished runs."""
+    sec = plan.get("sim2real", {})
+    seeds = scale.seeds if sec.get("seeds", "all") == "all" else scale.seeds[:1]
+    rows = curve_rows(root, seeds, list(sec.get("methods", METHODS)), list(sec.get("controllers", [])))
+    if not rows:
+        return []
+    out = root / ROOT
+    columns = [("controller", "controller"), ("real_episodes", "real episodes used"), ("seeds", "seeds")]
+    for key, label in QUANTITIES:
+        columns += [(key, label), (f"{key}_ci95", "+-")]
+    written = [write_csv(out / "curves.csv", rows)]
+    md = out / "curves.md"
+    md.write_text(f"# Policies trained in simulation, in \"real\" ({scale.describe()})\n\n" + markdown_table(rows, columns) + "\n")
+    written.append(md)
+    written.append(_figure(rows, out / "curves.png"))
+    return written
+
+
+def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(QUANTITIES), figsize=(13, 3.8))
+    curves = sorted({r["controller"] for r in rows if r["real_episodes"] != "-"})
+    for ax, (key, label) in zip(axes, QUANTITIES):
+        for name in curves:
+            points = sorted((int(r["real_episodes"]), r[key], r[f"{key}_ci95"]) for r in rows if r["controller"] == name and r["real_episodes"] != "-")
+            x, y, e = zip(*points)
+            ax.errorbar(x, y, yerr=[0 if v != v else v for v in e], marker="o", capsize=3, label=name)
+        for r in rows:
+            if r["controller"].endswith("(real)"):
+                ax.axhline(r[key], ls="--", lw=1, color="grey")
+                ax.annotate(r["controller"], (0, r[key]), fontsize=7, color="grey", va="bottom")
+        ax.set_xlabel("real episodes used")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7)
+    fig.suptitle('"Real" delay, trip delay and throughput against the real episodes used (mean, 95 % interval over seeds)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

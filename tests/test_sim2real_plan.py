@@ -1,0 +1,67 @@
+"""The chapter-6 run set: which runs it declares, and its curves table from a crafted results tree."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from sb3_tsc.reproduce import load_plan, plan_runs, scale_from_plan
+from sb3_tsc.reproduce.sim2real import curve_rows, report_sim2real
+from sb3_tsc.runner.sim_to_real import real_evaluation_seed
+
+PLAN = Path(__file__).resolve().parents[1] / "experiments" / "configs" / "reproduce.toml"
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return load_plan(PLAN)
+
+
+def test_every_seed_trains_twice_and_compares_like_with_like(plan):
+    scale = scale_from_plan(plan, "reduced")
+    runs = {r.key: r for r in plan_runs(["sim2real"], scale, plan)}
+    sec = plan["sim2real"]
+    per_seed = 2 + 2 + 2 * len(sec["controllers"]) + len(sec["methods"]) + 1
+    assert len(runs) == per_seed * len(scale.seeds)
+    base = "sim_to_real/seed1"
+    sim_train, dr_train = runs[f"{base}/training/sim"], runs[f"{base}/training/randomised"]
+    assert sim_train.params["config"] == "ppo" and "randomise" not in sim_train.params
+    assert dr_train.params["randomise"] == sec["randomise"]
+    # the reality's settings reach every "real" run and no simulated one
+    real = [r for k, r in runs.items() if k.startswith(f"{base}/real/")]
+    assert real and all(r.params["reality"] == sec["reality"] for r in real)
+    assert all("reality" not in r.params for k, r in runs.items() if "/sim/" in k or "/training/" in k)
+    # the controllers' episodes in sim and in real are the learners' real evaluation episode
+    e = real_evaluation_seed(1)
+    assert runs[f"{base}/real/max-pressure"].params["seed"] == e == runs[f"{base}/sim/max-pressure"].params["seed"] == runs[f"{base}/sim/ppo"].params["seed"]
+    # PPO on the scheme comparison's own test episode (seed 1, the testing length)
+    assert runs[f"{base}/sim/ppo-test"].params["seed"] == 1 and runs[f"{base}/sim/ppo-test"].params["seconds"] == scale.eval_episode_s
+    assert runs[f"{base}/real/importance"].needs == (f"{base}/training/sim",)
+    assert runs[f"{base}/real/randomised"].needs == (f"{base}/training/randomised",)
+    assert runs[f"{base}/real/randomised"].params["method"] == "zero-shot"
+
+
+def point(delay, trip, throughput, episodes):
+    return {"real_episodes": episodes, "mean_avg_delay_s": delay, "trip_delay_s": trip, "throughput_veh_h": throughput}
+
+
+def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
+    scale = scale_from_plan(plan, "quick")
+    # two seeds, as the plan's quick scale has one: the report reads the seeds it is given
+    for seed, shift in ((0, 0.0), (1, 10.0)):
+        base = tmp_path / "sim_to_real" / f"seed{seed}"
+        curve = [point(100.0 + shift, 200.0, 5000.0, 0), point(90.0 + shift, 190.0, 5100.0, 1)]
+        (base / "real" / "importance").mkdir(parents=True)
+        (base / "real" / "importance" / "curve.json").write_text(json.dumps({"curve": curve}))
+        (base / "real" / "max-pressure").mkdir(parents=True)
+        (base / "real" / "max-pressure" / "summary.json").write_text(json.dumps(point(95.0 + shift, 205.0, 5050.0, None)))
+    rows = {(r["controller"], r["real_episodes"]): r for r in curve_rows(tmp_path, (0, 1), ["importance"], ["max-pressure"])}
+    assert rows[("importance", "0")]["mean_avg_delay_s"] == pytest.approx(105.0)
+    assert rows[("importance", "1")]["mean_avg_delay_s"] == pytest.approx(95.0)
+    # t(0.975, 1) * sd / sqrt(2) = 12.706 * 7.071 / 1.414
+    assert rows[("importance", "1")]["mean_avg_delay_s_ci95"] == pytest.approx(12.7062 * 7.0711 / 1.4142, rel=1e-3)
+    assert rows[("max-pressure (real)", "-")]["throughput_veh_h"] == pytest.approx(5050.0) and rows[("max-pressure (real)", "-")]["seeds"] == 2
+    plan = {**plan, "sim2real": {**plan["sim2real"], "methods": ["importance"], "controllers": ["max-pressure"]}}
+    written = report_sim2real(tmp_path, scale, plan)
+    assert [p.name for p in written] == ["curves.csv", "curves.md", "curves.png"]
+    assert "| importance | 1 |" in (tmp_path / "sim_to_real" / "curves.md").read_text()
