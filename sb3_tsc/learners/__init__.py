@@ -1,4 +1,5 @@
-"""Learners: SB3 DQN subclassed for n-step Double DQN with prioritized replay (thesis Algorithm 7).
+"""Learners: SB3 DQN subclassed for n-step Double DQN with prioritized replay (thesis Algorithm 7),
+and SB3's PPO fed one transition per decision of the agent.
 
 Names are loaded on first use, so that reading a configuration (:mod:`sb3_tsc.learners.config`)
 does not import torch and Stable-Baselines3.
@@ -19,6 +20,12 @@ _WHERE = {
     "ExplorationConfig": "config",
     "LearnerConfig": "config",
     "PERConfig": "config",
+    "PPOConfig": "config",
+    "LockstepPPO": "on_policy",
+    "PolicyActing": "on_policy",
+    "make_ppo": "on_policy",
+    "DecisionRolloutBuffer": "rollouts",
+    "DecisionStream": "rollouts",
     "PrioritizedDQN": "dqn",
     "LockstepLearner": "lockstep",
     "SpacesOnlyEnv": "lockstep",

@@ -1,4 +1,5 @@
-"""Hyperparameters of the DQN learners (thesis Tables 2 and 3), validated once."""
+"""Hyperparameters of the learners, validated once: the DQN agents (thesis Tables 2 and 3) and the
+PPO agents (:class:`PPOConfig`)."""
 
 from __future__ import annotations
 
@@ -157,3 +158,87 @@ class LearnerConfig:
 
 def _reject_unknown(cls: type, data: dict[str, Any], where: str) -> None:
     reject_unknown_keys({f.name for f in fields(cls)}, data, where)
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """One agent's PPO (SB3's ``PPO``), fed one transition per decision of the agent.
+
+    The defaults are SB3's, except where a 2-stage agent deciding every 5-60 s asks otherwise
+    (``n_steps``, ``ent_coef``).
+
+    Parameters
+    ----------
+    n_steps:
+        Decisions per rollout per agent and simulation: the agent learns when a stream's rollout
+        buffer holds this many (SB3: 2048 env steps; a 20000 s episode gives an agent a few
+        thousand decisions, so 256 updates it several times per episode).
+    batch_size:
+        Minibatch size of the update (``n_steps`` should be a multiple of it).
+    n_epochs:
+        Passes over the rollout per update.
+    learning_rate:
+        Adam's step size.
+    gamma:
+        Discount per control step (5 s); a transition spanning k control steps is discounted by
+        ``gamma ** k``.
+    gae_lambda:
+        GAE's trace decay, applied per decision.
+    clip_range:
+        PPO's clip of the probability ratio.
+    ent_coef:
+        Entropy bonus (SB3: 0): keeps both stages likely while the value function is still poor.
+    vf_coef:
+        Weight of the value loss.
+    max_grad_norm:
+        Gradient clipping norm.
+    target_kl:
+        Stop an update's epochs early when the approximate KL divergence exceeds 1.5 x this
+        (None: never).
+    net_arch:
+        Hidden layer sizes of the policy and of the value network (separate networks, tanh).
+    """
+
+    n_steps: int = 256
+    batch_size: int = 64
+    n_epochs: int = 10
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    target_kl: float | None = None
+    net_arch: tuple[int, ...] = (64, 64)
+
+    def __post_init__(self) -> None:
+        check_setting_types(self, "ppo")
+        if not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in self.net_arch):
+            raise ConfigError(f"ppo net_arch={list(self.net_arch)} must list layer sizes >= 1, e.g. net_arch = [64, 64]")
+        if self.n_steps < 2 or self.batch_size < 2:
+            raise ConfigError(f"ppo n_steps={self.n_steps} and batch_size={self.batch_size} must be at least 2")
+        if self.n_epochs < 1:
+            raise ConfigError(f"ppo n_epochs={self.n_epochs} must be at least 1")
+        if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
+            raise ConfigError(f"ppo gamma={self.gamma} must be in (0, 1] and gae_lambda={self.gae_lambda} in [0, 1]")
+        for name in ("learning_rate", "clip_range", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"ppo {name}={getattr(self, name)} must be positive")
+        if self.ent_coef < 0 or self.vf_coef < 0:
+            raise ConfigError(f"ppo ent_coef={self.ent_coef} and vf_coef={self.vf_coef} must be >= 0")
+        if self.target_kl is not None and not self.target_kl > 0:
+            raise ConfigError(f"ppo target_kl={self.target_kl} must be positive; leave it out for no early stop")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["net_arch"] = list(self.net_arch)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "PPOConfig":
+        data = dict(data)
+        _reject_unknown(cls, data, "ppo")
+        if isinstance(data.get("net_arch"), (list, tuple)):  # anything else is refused in __post_init__
+            data["net_arch"] = tuple(data["net_arch"])
+        return cls(**data)

@@ -1,5 +1,6 @@
 """Atomic checkpoints: all learners (SB3's own zip format), optionally their replay buffers, and
-the runner's state (episodes done, control steps, random states, config).
+the runner's state (episodes done, control steps, random states, config, and ``algorithm``:
+``dqn`` when absent, or ``ppo``, whose learners load as SB3's ``PPO``).
 
 A checkpoint is written into a hidden temporary folder and renamed into place; only then does
 ``checkpoints/LATEST`` (itself replaced atomically) point to it. A crash at any moment leaves the
@@ -22,6 +23,9 @@ import torch as th
 from sb3_tsc.errors import CheckpointError, ConfigError
 from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv
 from sb3_tsc.metrics import atomic_write_text
+
+ALGORITHM_KEY = "algorithm"
+"""Runner-state key naming the learners' algorithm (absent in the checkpoints of DQN runs)."""
 
 
 def random_states() -> dict[str, Any]:
@@ -51,7 +55,7 @@ def save_checkpoint(
     (tmp / "learners").mkdir(parents=True)
     for agent, model in learners.items():
         model.save(tmp / "learners" / f"{agent}.zip")
-        if save_buffers:
+        if save_buffers and hasattr(model, "save_replay_buffer"):  # on-policy learners have none
             (tmp / "buffers").mkdir(exist_ok=True)
             model.save_replay_buffer(tmp / "buffers" / f"{agent}.pkl")
     # SB3 reseeds a loaded model's action space from its seed; keep where exploration had got to.
@@ -107,18 +111,22 @@ def load_runner_state(checkpoint: Path) -> dict[str, Any]:
     return state
 
 
-def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buffers: bool = True) -> dict[str, PrioritizedDQN]:
-    """Load every learner of a checkpoint; ``spaces`` maps its name to (observation, action) space."""
+def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buffers: bool = True) -> dict[str, Any]:
+    """Load every learner of a checkpoint (DQN or PPO, as its runner state says); ``spaces`` maps
+    its name to (observation, action) space."""
+    from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
 
-    space_states = load_runner_state(checkpoint).get("action_space_rng", {})
+    state = load_runner_state(checkpoint)
+    space_states = state.get("action_space_rng", {})
+    model_class = PPO if state.get(ALGORITHM_KEY, "dqn") == "ppo" else PrioritizedDQN
     learners = {}
     for name, (obs_space, act_space) in spaces.items():
         path = Path(checkpoint) / "learners" / f"{name}.zip"
         if not path.is_file():
             raise ConfigError(f"checkpoint '{checkpoint}' has no learner '{name}'; it belongs to another scenario or mode")
         try:
-            model = PrioritizedDQN.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
+            model = model_class.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
         except ValueError as exc:  # SB3 refuses spaces that differ from the saved ones
             if "spaces do not match" in str(exc).lower():
                 raise CheckpointError(f"learner '{name}' of checkpoint '{checkpoint}' does not fit this scenario ({exc}); use the scenario it was trained on") from None
@@ -127,7 +135,7 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
             raise CheckpointError(f"learner file '{path}' cannot be read ({type(exc).__name__}: {exc}); resume from an earlier checkpoint or train again") from None
         model.set_logger(Logger(folder=None, output_formats=[]))
         buffer = Path(checkpoint) / "buffers" / f"{name}.pkl"
-        if load_buffers and buffer.is_file():
+        if load_buffers and buffer.is_file() and hasattr(model, "load_replay_buffer"):
             try:
                 model.load_replay_buffer(buffer)
             except _UNREADABLE as exc:

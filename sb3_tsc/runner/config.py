@@ -5,7 +5,7 @@
   a :class:`~sb3_tsc.scenario.ScenarioConfig` (the built-in grid or your own files).
 
 The command line takes its defaults from these classes, and ``reproduce`` builds the same objects.
-(About 310 lines: the two run configurations and the helpers they share.)
+(About 330 lines: the two run configurations and the helpers they share.)
 """
 
 from __future__ import annotations
@@ -20,12 +20,13 @@ import numpy as np
 from sb3_tsc.controllers import CONTROLLERS
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
-from sb3_tsc.learners.config import LearnerConfig
+from sb3_tsc.learners.config import LearnerConfig, PPOConfig
 from sb3_tsc.scenario import ScenarioConfig
 from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
 
 SHARED = "shared"
 LEARNER_MODES = ("independent", SHARED)
+ALGORITHMS = ("dqn", "ppo")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,9 @@ class TrainConfig:
     learners:
         ``independent`` (one DQN per agent, the thesis) or ``shared`` (one DQN for all agents,
         parameter sharing through SuperSuit).
+    algorithm:
+        ``dqn`` (the thesis: n-step Double DQN with prioritized replay, ``learner``) or ``ppo``
+        (SB3's PPO per agent on the same decision points, ``ppo``; independent learners only).
     agent_id_feature:
         Shared mode only: append a one-hot agent id to every observation.
     episodes:
@@ -75,12 +79,15 @@ class TrainConfig:
         files (``net``/``routes``/``sumocfg``), or the grid read another way (``reading``,
         ``demand_scale``, ``probabilities``). Saved with the run, so resuming and evaluating use it.
     env, learner:
-        Environment and learner settings.
+        Environment and (DQN) learner settings.
+    ppo:
+        The PPO agents' settings (``algorithm = "ppo"``).
     """
 
     scheme: str = "s2r2l"
     self_weight: float = DEFAULT_SELF_WEIGHT
     learners: str = "independent"
+    algorithm: str = "dqn"
     agent_id_feature: bool = False
     episodes: int = 50
     seed: int = 0
@@ -96,6 +103,7 @@ class TrainConfig:
     scenario: ScenarioConfig | None = None
     env: EnvConfig = field(default_factory=EnvConfig)
     learner: LearnerConfig = field(default_factory=LearnerConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
 
     def __post_init__(self) -> None:
         check_setting_types(self, "training")
@@ -109,6 +117,10 @@ class TrainConfig:
             raise ConfigError(f"unknown scheme '{self.scheme}'; choose one of {', '.join(SCHEMES)}")
         if self.learners not in LEARNER_MODES:
             raise ConfigError(f"unknown learner mode '{self.learners}'; choose one of {', '.join(LEARNER_MODES)}")
+        if self.algorithm not in ALGORITHMS:
+            raise ConfigError(f"unknown algorithm '{self.algorithm}'; choose one of {', '.join(ALGORITHMS)}")
+        if self.algorithm == "ppo" and self.learners == SHARED:
+            raise ConfigError("algorithm = 'ppo' is not supported with shared learners yet; set learners = 'independent'")
         if self.episodes < 1:
             raise ConfigError(f"episodes={self.episodes} must be at least 1")
         if not self.reward_scale > 0:
@@ -122,7 +134,7 @@ class TrainConfig:
                 raise ConfigError("sim_workers > 1 works with independent learners only; set learners = 'independent' or sim_workers = 1")
             if self.episodes % self.sim_workers:
                 raise ConfigError(f"episodes={self.episodes} is not a multiple of sim_workers={self.sim_workers}; K workers run K episodes at a time")
-            if not self.learner.per.enabled:
+            if self.algorithm == "dqn" and not self.learner.per.enabled:
                 raise ConfigError("sim_workers > 1 needs prioritized replay (per.enabled = true) to keep one replay stream per worker")
         if not self.self_weight >= 0:
             raise ConfigError(f"self_weight={self.self_weight} is invalid; give a non-negative weight (thesis: 2)")
@@ -136,6 +148,8 @@ class TrainConfig:
     def never_learns(self) -> bool:
         """Independent learners that end the run before ``learning_starts`` (shared learners count
         one transition per agent, so the rule is theirs only)."""
+        if self.algorithm == "ppo":
+            return False  # PPO learns whenever a rollout fills, however late that is
         return self.learners != SHARED and self.learner.learning_starts >= self.episodes * self.control_steps_per_episode
 
     @property
@@ -152,8 +166,13 @@ class TrainConfig:
         return int(np.random.SeedSequence([int(self.seed), 7919, index]).generate_state(1)[0] % (2**31 - 1))
 
     def to_dict(self) -> dict[str, Any]:
-        d = nested_to_dict(self, ("env", "learner"))
+        d = nested_to_dict(self, ("env", "learner", "ppo"))
         d["scenario"] = self.scenario.to_dict() if self.scenario is not None else None
+        # left out at their defaults, so the saved configurations of DQN runs stay as they were
+        if self.algorithm == "dqn":
+            del d["algorithm"]
+            if self.ppo == PPOConfig():
+                del d["ppo"]
         return d
 
     def training_scenario(self) -> ScenarioConfig:
@@ -174,21 +193,24 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "TrainConfig":
-        return nested_from_dict(cls, data, "training", {"env": EnvConfig, "learner": LearnerConfig})
+        return nested_from_dict(cls, data, "training", {"env": EnvConfig, "learner": LearnerConfig, "ppo": PPOConfig})
 
     def with_overrides(self, **changes: Any) -> "TrainConfig":
-        """A copy with top-level fields changed (None: unchanged) and ``env``/``learner`` merged.
+        """A copy with top-level fields changed (None: unchanged) and ``env``/``learner``/``ppo`` merged.
 
-        ``env`` and ``learner`` are (partial, possibly nested) dicts, e.g.
+        ``env``, ``learner`` and ``ppo`` are (partial, possibly nested) dicts, e.g.
         ``env={"timing": {"max_green_s": 40.0}}``.
         """
         env_changes = changes.pop("env", None)
         learner_changes = changes.pop("learner", None)
+        ppo_changes = changes.pop("ppo", None)
         cfg = replace(self, **{k: v for k, v in changes.items() if v is not None})
         if env_changes:
             cfg = replace(cfg, env=EnvConfig.from_dict(merged(cfg.env.to_dict(), env_changes)))
         if learner_changes:
             cfg = replace(cfg, learner=LearnerConfig.from_dict(merged(cfg.learner.to_dict(), learner_changes)))
+        if ppo_changes:
+            cfg = replace(cfg, ppo=PPOConfig.from_dict(merged(cfg.ppo.to_dict(), ppo_changes)))
         return cfg
 
 

@@ -162,7 +162,8 @@ def evaluate(config: EvalConfig, out_dir: str | Path, progress: bool = True, ove
 
 
 def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, overwrite: bool, factory: EnvFactory) -> dict[str, Any]:
-    """Greedy evaluation of the learners of ``config.checkpoint``: no exploration, dropout off."""
+    """Greedy evaluation of the learners of ``config.checkpoint``: no exploration, dropout off
+    (PPO agents: the most likely action)."""
     # torch and SB3 only when learners are evaluated
     from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
 
@@ -180,7 +181,7 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     """The evaluation episode of :func:`_evaluate_learners`, in its claimed folder ``out``."""
     import numpy as np
 
-    from sb3_tsc.learners import BatchedGreedy, SharedGreedy
+    from sb3_tsc.learners import BatchedGreedy, PolicyActing, SharedGreedy
     from sb3_tsc.runner.checkpoint import load_learners
 
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
@@ -198,8 +199,11 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
         nets = {a: model for a in agents}
         greedy = SharedGreedy(model, agents).act
     else:
+        if config.record_activations and train_cfg.algorithm == "ppo":
+            env.close()
+            raise ConfigError("record_activations reads the DQN learners' first layer; evaluate a PPO checkpoint without it")
         nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
-        greedy = BatchedGreedy(nets).act
+        greedy = PolicyActing(nets).act if train_cfg.algorithm == "ppo" else BatchedGreedy(nets).act  # PPO: most likely action
 
     recorded: dict[str, list] = {}
 

@@ -5,7 +5,9 @@ Tags: ``episode/avg_delay_s``, ``episode/queue_veh``, ``episode/fuel_ml_s``,
 ``validation/avg_delay_s``, ``validation/trip_delay_s``, ``validation/queue_veh``,
 ``validation/throughput_veh_h`` (step: episode) and per
 learner ``losses/<agent>/loss``, ``losses/<agent>/td_error_abs``, ``charts/<agent>/q_mean``,
-``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start).
+``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start);
+PPO learners instead log ``losses/<agent>/{loss,policy_gradient_loss,value_loss,entropy_loss}`` and
+``charts/<agent>/{approx_kl,clip_fraction,explained_variance}`` at every update.
 """
 
 from __future__ import annotations
@@ -52,6 +54,9 @@ EPISODE_TAGS = {
     "dropped": "episode/dropped",
 }
 
+PPO_LOSSES = ("loss", "policy_gradient_loss", "value_loss", "entropy_loss")
+PPO_CHARTS = ("approx_kl", "clip_fraction", "explained_variance")
+
 
 class RunLogger:
     """Writes a run's TensorBoard events under ``tb/`` and its ``episodes.csv``.
@@ -91,6 +96,15 @@ class RunLogger:
         w.add_scalar(f"charts/{agent}/epsilon", epsilon, step)
         if not math.isnan(stats.get("per_beta", float("nan"))):
             w.add_scalar(f"charts/{agent}/per_beta", stats["per_beta"], step)
+
+    def policy_update(self, agent: str, stats: dict[str, float], step: int) -> None:
+        """One PPO update of ``agent`` (``stats``: the ``train/`` values SB3's ``PPO.train`` records)."""
+        for key in PPO_LOSSES:
+            if key in stats:
+                self.writer.add_scalar(f"losses/{agent}/{key}", stats[key], step)
+        for key in PPO_CHARTS:
+            if key in stats:
+                self.writer.add_scalar(f"charts/{agent}/{key}", stats[key], step)
 
     def episode(self, summary: dict[str, Any]) -> None:
         """The episode's ``episodes.csv`` row: written before its checkpoint (a resume drops the

@@ -15,7 +15,8 @@ def episode_line(summary: dict[str, Any], config: TrainConfig, checkpoint: Path 
         f"episode {summary['episode'] + 1}/{config.episodes}: avg delay {summary['mean_avg_delay_s']:.1f} s, "
         f"queue {summary['mean_queue_veh']:.1f} veh, fuel {summary['mean_fuel_ml_s']:.1f} ml/s, "
         f"throughput {summary['throughput_veh_h']:.0f} veh/h, reward {summary['reward_sum']:.0f}, "
-        f"epsilon {summary['epsilon']:.3f}, {summary['wall_s']:.0f} s"
+        + (f"epsilon {summary['epsilon']:.3f}, " if summary.get("epsilon") is not None else "")  # PPO has none
+        + f"{summary['wall_s']:.0f} s"
     )
     if config.save_replay_buffers and checkpoint is not None:
         line += f", checkpoint with replay buffers {folder_size_bytes(checkpoint) / 1e6:.0f} MB"
@@ -52,14 +53,15 @@ class EpisodeBar:
                 disable=None,  # no bar when the output is not a terminal (a log would fill with redraws)
             )
 
-    def update(self, step: Any, exploration_rate: Callable[[], float]) -> None:
-        """Show a step (``elapsed_s``, ``avg_delay_s``); epsilon every 100 simulated s."""
+    def update(self, step: Any, exploration_rate: Callable[[], float] | None) -> None:
+        """Show a step (``elapsed_s``, ``avg_delay_s``); epsilon (None: learners without one) every 100 simulated s."""
         bar = self.bar
         if bar is None:
             return
         bar.n = step.elapsed_s
         if int(step.elapsed_s) % 100 == 0:
-            postfix = {"eps": f"{exploration_rate():.3f}", "delay": f"{step.avg_delay_s:.0f}s"}
+            postfix = {"eps": f"{exploration_rate():.3f}"} if exploration_rate is not None else {}
+            postfix["delay"] = f"{step.avg_delay_s:.0f}s"
             if self.workers > 1:
                 postfix["workers"] = self.workers
             bar.set_postfix(postfix, refresh=False)

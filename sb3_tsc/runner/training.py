@@ -2,7 +2,9 @@
 
 * independent learners (the thesis): :mod:`sb3_tsc.runner.lockstep`, one DQN per agent fed in
   lockstep by one simulation or K worker processes;
-* one shared learner (parameter sharing): :mod:`sb3_tsc.runner.shared`, SB3's own ``learn``.
+* one shared learner (parameter sharing): :mod:`sb3_tsc.runner.shared`, SB3's own ``learn``;
+* independent PPO agents (``algorithm = "ppo"``): :mod:`sb3_tsc.runner.policy_gradient`, fed in
+  lockstep on the same decision points and simulations as the DQN learners.
 
 A run folder holds ``config.json``, ``episodes.csv``, ``tb/`` (TensorBoard), ``checkpoints/``
 and ``sumo/``; a killed run resumes from its last complete episode.
@@ -26,6 +28,7 @@ from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.folders import run_folder
 from sb3_tsc.runner.lockstep import LearnerFactory, train_lockstep
+from sb3_tsc.runner.policy_gradient import train_ppo
 from sb3_tsc.runner.shared import train_shared
 from sb3_tsc.scenario import ScenarioConfig
 
@@ -86,7 +89,7 @@ def train(
     factory:
         Builds the env stacks (default: the traffic-signal env with a Max Pressure warm-up).
     learner_factory:
-        Builds each independent learner (default :func:`~sb3_tsc.learners.make_learner`).
+        Builds each independent DQN learner (default :func:`~sb3_tsc.learners.make_learner`).
     """
     run_dir = Path(run_dir)
     if isinstance(scenario, ScenarioConfig) and config is not None:
@@ -109,6 +112,8 @@ def train(
                 flush=True,
             )
         run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
+        if config.algorithm == "ppo":
+            return train_ppo(run)
         if config.learners == SHARED:
             return train_shared(run)
         return train_lockstep(run, learner_factory)
