@@ -57,6 +57,22 @@ def test_independent_ppo_agents_learn_the_better_stage(tmp_path):
     assert float(table[-1]["reward_sum"]) > 1.5 * float(table[0]["reward_sum"]) and table[0]["epsilon"] == ""
 
 
+def test_one_shared_ppo_learns_the_better_stage_for_every_agent(tmp_path):
+    factory = EnvFactory(env_class=FavouredStageEnv, warmup_controller=None)
+    cfg = ppo_config(learners="shared", agent_id_feature=True)
+    run = tmp_path / "run"
+    train(cfg, run, progress=False, echo=False, factory=factory)
+    state = load_runner_state(latest_checkpoint(run))
+    # one learner, one rollout per agent (one simulation)
+    assert state["mode"] == "shared" and set(state["rollouts"]) == {"shared"} and len(state["rollouts"]["shared"]) == len(AGENTS)
+    spaces_ = factory.training(cfg, tmp_path / "spaces").spaces()
+    assert len({s[0].shape for s in spaces_.values()}) == 1  # padded alike, the agent id appended
+    model = load_learners(latest_checkpoint(run), {"shared": next(iter(spaces_.values()))}, load_buffers=False)["shared"]
+    obs = {a: np.concatenate([[1.0, k / 2, 1.0], np.eye(len(AGENTS))[k]]).astype(np.float32) for k, a in enumerate(AGENTS)}
+    learned = PolicyActing({a: model for a in AGENTS}).probabilities(obs)
+    assert all(learned[a][1] > 0.85 for a in AGENTS), learned
+
+
 def test_a_resumed_run_learns_as_an_uninterrupted_one(tmp_path):
     """Rollouts in progress and the random states are checkpointed: resuming changes nothing."""
     factory = EnvFactory(env_class=FavouredStageEnv, warmup_controller=None)
@@ -161,11 +177,21 @@ def test_short_sumo_run_checkpoints_resumes_and_evaluates(tmp_path):
     assert json.loads((tmp_path / "eval" / "config.json").read_text())["train"]["algorithm"] == "ppo"
 
 
+def test_short_sumo_run_of_a_shared_ppo_evaluates(tmp_path):
+    cfg = TrainConfig().with_overrides(
+        rows=2, cols=2, algorithm="ppo", learners="shared", episodes=1, validation_every=1,
+        env={"episode_s": 300.0, "warmup_s": 100.0}, ppo={"n_steps": 8, "batch_size": 4, "n_epochs": 2},
+    )  # fmt: skip
+    run = tmp_path / "run"
+    train(cfg, run, progress=False, echo=False)
+    assert sorted(p.name for p in (latest_checkpoint(run) / "learners").iterdir()) == ["shared.zip"]
+    summary = evaluate(checkpoint_config(run, demand="train", env={"episode_s": 300.0}), tmp_path / "eval", progress=False)
+    assert summary["control_steps"] == 40 and summary["throughput_veh_h"] > 0
+
+
 def test_algorithm_and_ppo_settings_are_validated():
     with pytest.raises(ConfigError, match="unknown algorithm 'sac'; choose one of dqn, ppo"):
         TrainConfig(algorithm="sac")
-    with pytest.raises(ConfigError, match="not supported with shared learners"):
-        TrainConfig(algorithm="ppo", learners="shared")
     with pytest.raises(ConfigError, match="unknown ppo setting|clip"):
         TrainConfig.from_dict({"algorithm": "ppo", "ppo": {"clip": 0.1}})
     for bad in ({"n_steps": 1}, {"gae_lambda": 1.5}, {"target_kl": 0.0}, {"net_arch": [0]}, {"ent_coef": -1.0}, {"batch_size": "8"}):

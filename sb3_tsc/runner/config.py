@@ -44,7 +44,7 @@ class TrainConfig:
         parameter sharing through SuperSuit).
     algorithm:
         ``dqn`` (the thesis: n-step Double DQN with prioritized replay, ``learner``) or ``ppo``
-        (SB3's PPO per agent on the same decision points, ``ppo``; independent learners only).
+        (SB3's PPO per agent on the same decision points, ``ppo``; with ``shared``, one PPO for all).
     agent_id_feature:
         Shared mode only: append a one-hot agent id to every observation.
     episodes:
@@ -119,8 +119,6 @@ class TrainConfig:
             raise ConfigError(f"unknown learner mode '{self.learners}'; choose one of {', '.join(LEARNER_MODES)}")
         if self.algorithm not in ALGORITHMS:
             raise ConfigError(f"unknown algorithm '{self.algorithm}'; choose one of {', '.join(ALGORITHMS)}")
-        if self.algorithm == "ppo" and self.learners == SHARED:
-            raise ConfigError("algorithm = 'ppo' is not supported with shared learners yet; set learners = 'independent'")
         if self.episodes < 1:
             raise ConfigError(f"episodes={self.episodes} must be at least 1")
         if not self.reward_scale > 0:

@@ -145,7 +145,10 @@ class EnvFactory:
         base = self.env(scenario, config.env, Path(work_dir) / "sumo", tripinfo=False)
         scheme = apply_scheme(base, config.scheme, config.self_weight)
         monitor = EpisodeMonitor(scheme, config.seed, first_episode)
-        return TrainingStack(base, scheme, monitor, scale_rewards(monitor, config.reward_scale))
+        top = scale_rewards(monitor, config.reward_scale)
+        if config.learners == SHARED and config.algorithm == "ppo":
+            top = pad_for_sharing(top, config.agent_id_feature)  # the lockstep PPO runner steps it as it is
+        return TrainingStack(base, scheme, monitor, top)
 
     def evaluation(self, train: TrainConfig, scenario: Any, config: EnvConfig, work_dir: str | Path) -> ParallelEnv:
         """What trained learners see when evaluated: their scheme (and the shared mode's padding)."""

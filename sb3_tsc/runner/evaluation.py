@@ -197,7 +197,7 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     if train_cfg.learners == SHARED:
         model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
         nets = {a: model for a in agents}
-        greedy = SharedGreedy(model, agents).act
+        greedy = PolicyActing(nets).act if train_cfg.algorithm == "ppo" else SharedGreedy(model, agents).act
     else:
         if config.record_activations and train_cfg.algorithm == "ppo":
             env.close()

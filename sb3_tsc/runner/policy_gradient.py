@@ -1,4 +1,4 @@
-"""Independent PPO agents in lockstep: one SB3 ``PPO`` per agent, all fed from the same simulations.
+"""PPO agents in lockstep: one SB3 ``PPO`` per agent (or one shared by all), fed from the same simulations.
 
 Read top to bottom:
 
@@ -12,6 +12,9 @@ Read top to bottom:
             an agent whose rollout holds n_steps decisions trains on it (SB3's PPO update) and
               starts a new one
         log the episodes, validate if due, checkpoint everything atomically (rollouts in progress too)
+
+Shared mode (``learners = "shared"``): one PPO acts for every agent on padded observations;
+each agent keeps its own rollout per simulation, and every full rollout updates the shared network.
 
 Unlike the DQN loop, K worker processes are not pipelined: PPO's update compares the new policy
 with the one that sampled the rollout's actions, so every action is sampled after the update of
@@ -27,7 +30,7 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import LockstepPPO, PolicyActing, make_ppo
 from sb3_tsc.runner.checkpoint import ALGORITHM_KEY, load_learners, restore_random_states, save_checkpoint
-from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.lockstep import open_simulations
 from sb3_tsc.runner.logging import RunLogger
@@ -40,29 +43,41 @@ ROLLOUTS_KEY = "rollouts"
 
 
 def build_agents(config: TrainConfig, spaces: dict, state: dict | None, checkpoint: Path | None) -> tuple[dict[str, LockstepPPO], int]:
-    """Fresh PPO agents, or those of ``checkpoint`` with their rollouts; and the control steps done so far."""
+    """Fresh PPO learners, or those of ``checkpoint`` with their rollouts; and the control steps
+    done so far. Independent: one per agent. Shared: one for every agent (the agents' spaces are
+    padded alike), with a rollout per agent and simulation."""
+    k_sims = config.sim_workers
+    shared = config.learners == SHARED
+    names = [SHARED] if shared else list(spaces)
+    streams = k_sims * len(spaces) if shared else k_sims
     if checkpoint is None:
-        models = {a: make_ppo(*spaces[a], config.ppo, config.learner_seed(k)) for k, a in enumerate(spaces)}
-        return {a: LockstepPPO(m, config.sim_workers) for a, m in models.items()}, 0
+        first = next(iter(spaces))
+        models = {n: make_ppo(*spaces[first if shared else n], config.ppo, config.learner_seed(k)) for k, n in enumerate(names)}
+        return {n: LockstepPPO(m, streams) for n, m in models.items()}, 0
     if state.get(ALGORITHM_KEY, "dqn") != "ppo":
         raise ConfigError(f"checkpoint '{checkpoint}' holds DQN learners, not PPO ones; resume it with algorithm = 'dqn'")
-    agents = {a: LockstepPPO(m, config.sim_workers) for a, m in load_learners(checkpoint, spaces, load_buffers=False).items()}
-    for agent, streams in state.get(ROLLOUTS_KEY, {}).items():
-        agents[agent].load_state(streams)
+    learner_spaces = {SHARED: next(iter(spaces.values()))} if shared else spaces
+    learners = {n: LockstepPPO(m, streams) for n, m in load_learners(checkpoint, learner_spaces, load_buffers=False).items()}
+    for name, saved in state.get(ROLLOUTS_KEY, {}).items():
+        learners[name].load_state(saved)
     restore_random_states(state["random"])  # after loading: SB3 reseeds the global generators on load
-    return agents, state["global_step"]
+    return learners, state["global_step"]
 
 
 class PolicyGradient:
     """The agents' side of the loop: sampling, storing, learning, episode ends, validation, checkpoints."""
 
-    def __init__(self, run: TrainingRun, agents: dict[str, LockstepPPO], logger: RunLogger, global_step: int) -> None:
+    def __init__(self, run: TrainingRun, learners: dict[str, LockstepPPO], logger: RunLogger, global_step: int, agents: list[str]) -> None:
         self.config = run.config
         self.run_dir = run.run_dir
-        self.agents = agents
+        self.learners = learners
+        shared = SHARED in learners
+        # agent -> (its learner's name, first rollout stream: one per simulation after it)
+        k_sims = run.config.sim_workers
+        self.route = {a: (SHARED, i * k_sims) if shared else (a, 0) for i, a in enumerate(agents)}
         self.logger = logger
         self.global_step = global_step
-        self.acting = PolicyActing({a: ag.model for a, ag in agents.items()})
+        self.acting = PolicyActing({a: learners[name].model for a, (name, _) in self.route.items()})
         self.validator = Validator(run.config, run.run_dir, run.scenario, run.factory, (run.state or {}).get("best_validation"))
         self.sampled: list[tuple[dict[str, float], dict[str, float]]] = []
 
@@ -80,20 +95,21 @@ class PolicyGradient:
         for k, step in enumerate(steps):
             self.global_step += 1
             values, log_probs = self.sampled[k]
-            for a, agent in self.agents.items():
+            for a, (name, first_stream) in self.route.items():
+                learner = self.learners[name]
                 choice = (step.had_choice[a], step.decision[a]) if step.had_choice is not None else (None, None)
-                full = agent.store(
+                full = learner.store(
                     obs[k][a], actions[k][a], values[a], log_probs[a], step.rewards[a], step.observations[a],
-                    step.truncations[a], step.terminations[a], stream=k, had_choice=choice[0], decision=choice[1],
+                    step.truncations[a], step.terminations[a], stream=first_stream + k, had_choice=choice[0], decision=choice[1],
                 )  # fmt: skip
                 if full:
-                    agent.learn(k)
-                    self.logger.policy_update(a, agent.stats, self.global_step)
+                    learner.learn(first_stream + k)
+                    self.logger.policy_update(name, learner.stats, self.global_step)
 
     def end_episodes(self, sims: Any, steps: list[SimStep], episodes_done: int, wall_s: float, echo: bool) -> list[dict[str, Any]]:
         """Validate if due, log the finished episodes, checkpoint."""
         summaries = [{**step.summary, "epsilon": None, "global_step": self.global_step, "wall_s": wall_s} for step in steps]
-        models = {a: ag.model for a, ag in self.agents.items()}
+        models = {n: learner.model for n, learner in self.learners.items()}
         best = False
         if self.validator.due(episodes_done, len(steps)):
             sims.release()
@@ -105,11 +121,11 @@ class PolicyGradient:
         state = {
             "global_step": self.global_step,
             "config": self.config.to_dict(),
-            "mode": "independent",
+            "mode": SHARED if SHARED in self.learners else "independent",
             ALGORITHM_KEY: "ppo",
-            "agents": list(self.agents),
+            "agents": list(self.route),
             "best_validation": self.validator.best,
-            ROLLOUTS_KEY: {a: ag.state() for a, ag in self.agents.items()},
+            ROLLOUTS_KEY: {n: learner.state() for n, learner in self.learners.items()},
         }
         saved = save_checkpoint(self.run_dir, episodes_done, models, state)
         for summary in summaries:
@@ -137,7 +153,7 @@ def run_round(sims: Any, agents: PolicyGradient, episodes: list[int], bar: Episo
 
 
 def train_ppo(run: TrainingRun) -> list[dict[str, Any]]:
-    """Train independent PPO agents from the run's next episode."""
+    """Train PPO agents (independent, or one shared PPO) from the run's next episode."""
     config = run.config
     k_sims = config.sim_workers
     if run.first_episode % k_sims:
@@ -146,9 +162,10 @@ def train_ppo(run: TrainingRun) -> list[dict[str, Any]]:
     summaries: list[dict[str, Any]] = []
     logger = None
     try:
-        agents, global_step = build_agents(config, sims.spaces(), run.state, run.checkpoint)
+        spaces = sims.spaces()
+        learners, global_step = build_agents(config, spaces, run.state, run.checkpoint)
         logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
-        loop = PolicyGradient(run, agents, logger, global_step)
+        loop = PolicyGradient(run, learners, logger, global_step, list(spaces))
         for first in range(run.first_episode, config.episodes, k_sims):
             started = time.perf_counter()
             with EpisodeBar(run.progress, config, first, workers=k_sims) as bar:

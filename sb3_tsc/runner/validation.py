@@ -70,7 +70,9 @@ class Validator:
         with run_folder(self.run_dir / "validation" / f"episode-{episodes_done:04d}", "evaluation", overwrite=True) as out:
             env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
             agents = list(env.unwrapped.possible_agents)
-            if config.learners == SHARED:
+            if config.learners == SHARED and config.algorithm == "ppo":
+                greedy = PolicyActing({a: learners[SHARED] for a in agents}).act
+            elif config.learners == SHARED:
                 greedy = SharedGreedy(learners[SHARED], agents).act
             else:
                 greedy = PolicyActing(learners).act if config.algorithm == "ppo" else BatchedGreedy(learners).act
