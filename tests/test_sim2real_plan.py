@@ -1,6 +1,7 @@
 """The chapter-6 run set: which runs it declares, and its curves table from a crafted results tree."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -46,8 +47,7 @@ def point(delay, trip, throughput, episodes):
 
 
 def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
-    scale = scale_from_plan(plan, "quick")
-    # two seeds, as the plan's quick scale has one: the report reads the seeds it is given
+    scale = replace(scale_from_plan(plan, "quick"), seeds=(0, 1))  # the report reads the scale's seeds
     for seed, shift in ((0, 0.0), (1, 10.0)):
         base = tmp_path / "sim_to_real" / f"seed{seed}"
         curve = [point(100.0 + shift, 200.0, 5000.0, 0), point(90.0 + shift, 190.0, 5100.0, 1)]
@@ -62,6 +62,13 @@ def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
     assert rows[("importance", "1")]["mean_avg_delay_s_ci95"] == pytest.approx(12.7062 * 7.0711 / 1.4142, rel=1e-3)
     assert rows[("max-pressure (real)", "-")]["throughput_veh_h"] == pytest.approx(5050.0) and rows[("max-pressure (real)", "-")]["seeds"] == 2
     plan = {**plan, "sim2real": {**plan["sim2real"], "methods": ["importance"], "controllers": ["max-pressure"]}}
+    for seed, delay in ((0, 80.0), (1, 90.0)):  # the scheme comparison's Max Pressure on the same test episodes
+        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}").mkdir(parents=True)
+        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}" / "summary.json").write_text(json.dumps(point(delay, 200.0, 5000.0, None)))
+        (tmp_path / "sim_to_real" / f"seed{seed}" / "sim" / "ppo-test").mkdir(parents=True)
+        (tmp_path / "sim_to_real" / f"seed{seed}" / "sim" / "ppo-test" / "summary.json").write_text(json.dumps(point(delay + 4.0, 210.0, 4900.0, None)))
     written = report_sim2real(tmp_path, scale, plan)
-    assert [p.name for p in written] == ["curves.csv", "curves.md", "curves.png"]
+    assert [p.name for p in written] == ["curves.csv", "ppo_in_simulation.md", "curves.md", "curves.png"]
+    table = (tmp_path / "sim_to_real" / "ppo_in_simulation.md").read_text()
+    assert "| PPO agents (sim/ppo-test) | 2 | 89.0 |" in table and "| Max Pressure | 2 | 85.0 |" in table
     assert "| importance | 1 |" in (tmp_path / "sim_to_real" / "curves.md").read_text()

@@ -132,18 +132,55 @@ def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controlle
     return rows
 
 
+SIMULATION_ROWS = {
+    "PPO agents (sim/ppo-test)": "{root}/seed{seed}/sim/ppo-test",
+    "Max Pressure": "testing/controllers/max-pressure/seed{seed}",
+    "fixed time": "testing/controllers/fixed-time/seed{seed}",
+    "random": "testing/controllers/random/seed{seed}",
+    "IDQL, tuned": "testing/tuned/idql/seed{seed}",
+    "S2R2L, tuned": "testing/tuned/s2r2l/seed{seed}",
+    "IDQL, thesis config": "testing/thesis/idql/seed{seed}",
+    "S2R2L, thesis config": "testing/thesis/s2r2l/seed{seed}",
+}
+"""Rows of the simulation table: the PPO agents beside the scheme comparison's runs of the same
+test episodes (``testing/``, where present)."""
+
+
+def simulation_rows(root: Path, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
+    """Do the PPO agents learn? Their test episodes beside the DQN schemes' and the controllers'."""
+    rows = []
+    for name, pattern in SIMULATION_ROWS.items():
+        summaries = [s for s in (_summary(root / pattern.format(root=ROOT, seed=seed)) for seed in seeds) if s is not None]
+        if not summaries:
+            continue
+        row: dict[str, Any] = {"controller": name, "seeds": len(summaries)}
+        for key, _label in QUANTITIES:
+            row[key], row[f"{key}_ci95"], _n = ci95(s[key] for s in summaries)
+        rows.append(row)
+    return rows
+
+
 def report_sim2real(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
-    """``sim_to_real/curves.csv``, ``curves.md`` and ``curves.png`` from the finished runs."""
+    """``sim_to_real/curves.csv``, ``curves.md``, ``curves.png`` and ``ppo_in_simulation.md``
+    from the finished runs."""
     sec = plan.get("sim2real", {})
     seeds = scale.seeds if sec.get("seeds", "all") == "all" else scale.seeds[:1]
     rows = curve_rows(root, seeds, list(sec.get("methods", METHODS)), list(sec.get("controllers", [])))
     if not rows:
         return []
     out = root / ROOT
+    sim_rows = simulation_rows(root, seeds)
+    if sim_rows:
+        columns = [("controller", "controller"), ("seeds", "seeds")]
+        for key, label in QUANTITIES:
+            columns += [(key, label), (f"{key}_ci95", "+-")]
+        sim_md = out / "ppo_in_simulation.md"
+        sim_md.parent.mkdir(parents=True, exist_ok=True)
+        sim_md.write_text(f"# PPO agents in simulation, on the scheme comparison's test episodes ({scale.describe()})\n\n" + markdown_table(sim_rows, columns) + "\n")
     columns = [("controller", "controller"), ("real_episodes", "real episodes used"), ("seeds", "seeds")]
     for key, label in QUANTITIES:
         columns += [(key, label), (f"{key}_ci95", "+-")]
-    written = [write_csv(out / "curves.csv", rows)]
+    written = [write_csv(out / "curves.csv", rows), *([out / "ppo_in_simulation.md"] if sim_rows else [])]
     md = out / "curves.md"
     md.write_text(f"# Policies trained in simulation, in \"real\" ({scale.describe()})\n\n" + markdown_table(rows, columns) + "\n")
     written.append(md)
