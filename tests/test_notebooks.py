@@ -17,7 +17,7 @@ from nbclient import NotebookClient  # noqa: E402
 from nbclient.exceptions import CellExecutionError  # noqa: E402
 
 NB_DIR = Path(__file__).resolve().parents[1] / "experiments" / "notebooks"
-NOTEBOOKS = ("schemes_vs_max_pressure.ipynb", "reward_weights.ipynb", "max_green_sensitivity.ipynb")
+NOTEBOOKS = ("schemes_vs_max_pressure.ipynb", "reward_weights.ipynb", "max_green_sensitivity.ipynb", "sim_to_real.ipynb")
 AGENTS = ("X11", "X12", "X21", "X22")
 STEPS = 10  # metrics rows per run: time 305, 310, ..., 350 s
 
@@ -183,6 +183,33 @@ def test_max_green_sensitivity(results, monkeypatch):
     # fuel = 400 + delay: MP 510, S2R2L 465 at 40 -> 8.82 %; thesis 395.5 vs 391.5 -> 1.01 %
     assert "max green 40 s, mean_fuel_ml_s: S2R2L vs MP +8.82 % (thesis +1.01 %)" in text
     assert "| 40 | 110.0 ± 14.1 | 65.0 ± 7.1 | +40.9 % | 148.3 | 135.9 | +8.4 % |" in text
+
+
+def _point(delay, trip, throughput, episodes=None):
+    return {"real_episodes": episodes, "mean_avg_delay_s": delay, "trip_delay_s": trip, "throughput_veh_h": throughput}
+
+
+def test_sim_to_real(tmp_path, monkeypatch):
+    root = tmp_path / "results"
+    for seed, shift in (("seed0", 0.0), ("seed1", 20.0)):
+        base = root / "sim_to_real" / seed
+        curves = {
+            "zero-shot": [_point(100.0 + shift, 200.0, 5000.0, 0)],
+            "importance": [_point(100.0 + shift, 200.0, 5000.0, 0), _point(95.0 + shift, 198.0, 5050.0, 1), _point(90.0 + shift, 195.0, 5100.0, 2)],
+        }
+        for method, curve in curves.items():
+            (base / "real" / method).mkdir(parents=True)
+            (base / "real" / method / "curve.json").write_text(json.dumps({"curve": curve}))
+        for folder, summary in ((base / "real" / "max-pressure", _point(92.0 + shift, 199.0, 5080.0)), (base / "sim" / "ppo-test", _point(70.0 + shift, 150.0, 5500.0))):
+            folder.mkdir(parents=True)
+            (folder / "summary.json").write_text(json.dumps(summary))
+    text = _text(_execute("sim_to_real.ipynb", root, monkeypatch))
+    # importance: seed 0 100 -> 90 (-10 %), seed 1 120 -> 110 (-8.33 %): mean -9.17 %; levels (90 + 110) / 2 = 100
+    assert "importance after 2 real episode(s): delay 100.00 s vs its zero-shot 110.00 s (-9.17 %), Max Pressure in real 102.00 s" in text
+    assert "zero-shot after 0 real episode(s): delay 110.00 s vs its zero-shot 110.00 s (+0.00 %)" in text
+    # the table: importance after 1 real episode, (95 + 115) / 2 = 105, sd 14.1
+    assert "| importance | 1 | 2 | 105.0 ± 14.1 |" in text
+    assert "PPO (sim/ppo-test) in simulation: delay 80.00 s over 2 seed(s)" in text
 
 
 @pytest.mark.parametrize("folders", [False, True], ids=["empty", "no-finished-runs"])
