@@ -72,3 +72,35 @@ def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
     table = (tmp_path / "sim_to_real" / "ppo_in_simulation.md").read_text()
     assert "| PPO agents (sim/ppo-test) | 2 | 89.0 |" in table and "| Max Pressure | 2 | 85.0 |" in table
     assert "| importance | 1 |" in (tmp_path / "sim_to_real" / "curves.md").read_text()
+
+
+def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
+    """Every run type of the experiment, with episodes of 400 s (Max Pressure's 300 s warm-up, then 20 control steps)."""
+    from sb3_tsc.reproduce import execute
+    from sb3_tsc.reproduce.sim2real import report_sim2real
+
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    text = (PLAN.parent / "ppo.toml").read_text().replace("n_steps = 256", "n_steps = 8").replace("batch_size = 64", "batch_size = 4")
+    (configs / "ppo.toml").write_text(text.replace("validation_every = 5", "validation_every = 0"))
+    tiny = {
+        **plan,
+        "scales": {"tiny": {"train_episode_s": 400.0, "train_episodes": 1, "eval_episode_s": 400.0, "seeds": [0]}},
+        "sim2real": {
+            **plan["sim2real"], "real_episode_s": 400.0, "real_episodes": 1, "sim_episodes": 1,
+            "methods": ["importance"], "controllers": ["max-pressure"], "fine_tune": {"epochs": 1, "critic_epochs": 2},
+        },
+    }  # fmt: skip
+    scale = scale_from_plan(tiny, "tiny")
+    runs = plan_runs(["sim2real"], scale, tiny)
+    status = execute(runs, tmp_path / "results", configs, workers=2, echo=False)
+    assert set(status.values()) == {"finished"}, status
+    curve = json.loads((tmp_path / "results" / "sim_to_real" / "seed0" / "real" / "importance" / "curve.json").read_text())["curve"]
+    assert [p["real_episodes"] for p in curve] == [0, 1]
+    # the "real" episodes ran on the perturbed demand: the reality's drivers are in their route file
+    routes = next((tmp_path / "results" / "sim_to_real" / "seed0" / "real" / "max-pressure").rglob("*.rou.xml")).read_text()
+    assert 'vTypeDistribution id="car"' in routes and "tau=" in routes
+    trained = json.loads((tmp_path / "results" / "sim_to_real" / "seed0" / "training" / "randomised" / "config.json").read_text())
+    assert trained["train"]["scenario"]["randomise"] == plan["sim2real"]["randomise"]
+    written = report_sim2real(tmp_path / "results", scale, tiny)
+    assert (tmp_path / "results" / "sim_to_real" / "curves.md") in written
