@@ -228,3 +228,27 @@ def test_two_simulation_workers_feed_one_rollout_each(tmp_path):
         assert [s.buffer.pos for s in streams] == [10, 10]
     with (tmp_path / "run" / "episodes.csv").open() as f:
         assert [r["episode"] for r in csv.DictReader(f)] == ["0", "1", "2", "3"]
+
+
+def test_evaluation_samples_with_its_own_seeded_generator():
+    from sb3_tsc.learners import evaluation_acting
+
+    model = make_ppo(OBS, ACT, PPOConfig(), seed=0)
+    with th.no_grad():  # a policy that prefers stage 1 at 0.7 whatever it sees
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.copy_(th.tensor([0.0, float(np.log(0.7 / 0.3))]))
+    obs = {"a": np.zeros(2, np.float32)}
+
+    def actions(mode, seed, n=400):
+        act = evaluation_acting({"a": model}, mode, seed)
+        return [act(obs)["a"] for _ in range(n)]
+
+    assert actions("most_likely", 0) == [1] * 400
+    drawn = actions("sampled", 5)
+    assert drawn == actions("sampled", 5) and drawn != actions("sampled", 6)
+    assert abs(np.mean(drawn) - 0.7) < 0.07
+    state = th.random.get_rng_state()
+    actions("sampled", 5, n=10)
+    assert th.equal(state, th.random.get_rng_state())  # the training's generators are not touched
+    with pytest.raises(ConfigError, match="unknown ppo evaluation_actions 'best'"):
+        PPOConfig(evaluation_actions="best")

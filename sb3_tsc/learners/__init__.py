@@ -23,6 +23,7 @@ _WHERE = {
     "PPOConfig": "config",
     "LockstepPPO": "on_policy",
     "PolicyActing": "on_policy",
+    "evaluation_acting": "on_policy",
     "make_ppo": "on_policy",
     "DecisionRolloutBuffer": "rollouts",
     "DecisionStream": "rollouts",

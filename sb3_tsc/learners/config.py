@@ -160,6 +160,10 @@ def _reject_unknown(cls: type, data: dict[str, Any], where: str) -> None:
     reject_unknown_keys({f.name for f in fields(cls)}, data, where)
 
 
+EVALUATION_ACTIONS = ("sampled", "most_likely")
+"""How PPO agents act when evaluated (see :class:`PPOConfig`)."""
+
+
 @dataclass(frozen=True)
 class PPOConfig:
     """One agent's PPO (SB3's ``PPO``), fed one transition per decision of the agent.
@@ -197,6 +201,10 @@ class PPOConfig:
         (None: never).
     net_arch:
         Hidden layer sizes of the policy and of the value network (separate networks, tanh).
+    evaluation_actions:
+        How the agents act in validation and evaluation: ``sampled`` from their policy (seeded
+        per episode; the policy as it was trained) or its ``most_likely`` action. A policy short
+        of convergence can be a much worse controller through its most likely actions alone.
     """
 
     n_steps: int = 256
@@ -211,9 +219,12 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     target_kl: float | None = None
     net_arch: tuple[int, ...] = (64, 64)
+    evaluation_actions: str = "sampled"
 
     def __post_init__(self) -> None:
         check_setting_types(self, "ppo")
+        if self.evaluation_actions not in EVALUATION_ACTIONS:
+            raise ConfigError(f"unknown ppo evaluation_actions '{self.evaluation_actions}'; choose one of {', '.join(EVALUATION_ACTIONS)}")
         if not all(isinstance(h, int) and not isinstance(h, bool) and h >= 1 for h in self.net_arch):
             raise ConfigError(f"ppo net_arch={list(self.net_arch)} must list layer sizes >= 1, e.g. net_arch = [64, 64]")
         if self.n_steps < 2 or self.batch_size < 2:

@@ -174,5 +174,20 @@ class PolicyActing:
         return {agent: dist.distribution.probs[0].numpy() for agent, dist in dists.items()}
 
     def act(self, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        """The most likely action of every agent (greedy evaluation)."""
+        """The most likely action of every agent."""
         return {agent: int(p.argmax()) for agent, p in self.probabilities(observations).items()}
+
+    def sample_with(self, observations: dict[str, np.ndarray], generator: th.Generator) -> dict[str, int]:
+        """An action drawn from every agent's policy with ``generator`` (a seeded evaluation)."""
+        probs = self.probabilities(observations)
+        return {agent: int(th.multinomial(th.as_tensor(p, dtype=th.float64), 1, generator=generator)) for agent, p in probs.items()}
+
+
+def evaluation_acting(models: dict[str, Any], evaluation_actions: str, seed: int) -> Any:
+    """Observations -> actions of PPO agents in validation or evaluation: drawn from their
+    policies with a generator seeded by ``seed`` (``sampled``), or their most likely actions."""
+    acting = PolicyActing(models)
+    if evaluation_actions == "most_likely":
+        return acting.act
+    generator = th.Generator().manual_seed(int(seed))
+    return lambda observations: acting.sample_with(observations, generator)

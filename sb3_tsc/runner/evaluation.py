@@ -163,7 +163,8 @@ def evaluate(config: EvalConfig, out_dir: str | Path, progress: bool = True, ove
 
 def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, overwrite: bool, factory: EnvFactory) -> dict[str, Any]:
     """Greedy evaluation of the learners of ``config.checkpoint``: no exploration, dropout off
-    (PPO agents: the most likely action)."""
+    (PPO agents: as ``ppo.evaluation_actions`` says, by default drawn from their policies with a
+    generator seeded by the episode's seed)."""
     # torch and SB3 only when learners are evaluated
     from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
 
@@ -181,7 +182,7 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     """The evaluation episode of :func:`_evaluate_learners`, in its claimed folder ``out``."""
     import numpy as np
 
-    from sb3_tsc.learners import BatchedGreedy, PolicyActing, SharedGreedy
+    from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
     from sb3_tsc.runner.checkpoint import load_learners
 
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
@@ -197,13 +198,13 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     if train_cfg.learners == SHARED:
         model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
         nets = {a: model for a in agents}
-        greedy = PolicyActing(nets).act if train_cfg.algorithm == "ppo" else SharedGreedy(model, agents).act
+        greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else SharedGreedy(model, agents).act
     else:
         if config.record_activations and train_cfg.algorithm == "ppo":
             env.close()
             raise ConfigError("record_activations reads the DQN learners' first layer; evaluate a PPO checkpoint without it")
         nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
-        greedy = PolicyActing(nets).act if train_cfg.algorithm == "ppo" else BatchedGreedy(nets).act  # PPO: most likely action
+        greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else BatchedGreedy(nets).act
 
     recorded: dict[str, list] = {}
 

@@ -2,7 +2,7 @@
 
 Read top to bottom (:func:`fine_tune`):
 
-    evaluate the policies in "real" (greedy): the curve's point 0 (zero-shot transfer)
+    evaluate the policies in "real": the curve's point 0 (zero-shot transfer)
     for each of R rounds:
         deploy the policies in "real" for one episode, parameters fixed, actions sampled
         per agent: fit the real action-value critic to that episode's returns
@@ -11,13 +11,14 @@ Read top to bottom (:func:`fine_tune`):
             importance: N simulated episodes of the same policies (thesis 6.3 to 6.6)
         per agent: update the policy from the samples, each weighted by its importance ratio
           and its real advantage, clipped and stopped at the trust range
-        evaluate the policies in "real" (greedy): the curve's point r
+        evaluate the policies in "real": the curve's point r
 
 Named choices (the thesis leaves them open): the real episode samples its actions (it is the
-data of the real policy's advantage); the samples' advantages are standardised per update, as
+data of the real policy's advantage), with a generator seeded by the episode's seed, as every
+episode here; the evaluation episodes act as ``ppo.evaluation_actions`` says; the samples' advantages are standardised per update, as
 PPO does; returns after an episode's last decision are cut (no bootstrap); the simulator samples
 with the policy of the round's start, so the ratio starts at 1 and the trust range bounds how
-far a round moves; the greedy evaluation episodes use their own seeds and are not data.
+far a round moves; the evaluation episodes use their own seeds and are not data.
 Everything of :mod:`sb3_tsc.learners.importance`.
 """
 
@@ -42,7 +43,7 @@ METHODS = ("zero-shot", "real-only", "importance")
 
 
 def real_evaluation_seed(seed: int) -> int:
-    """The episode seed of every greedy "real" evaluation of a run with ``seed`` (apart from the
+    """The episode seed of every "real" evaluation of a run with ``seed`` (apart from the
     seeds of training, validation and the real and simulated data episodes)."""
     return 1_000_003 * (int(seed) + 1) + 7
 
@@ -173,18 +174,18 @@ class DecisionRecorder(BaseParallelWrapper):
         return obs, rewards, terms, truncs, infos
 
 
-def acting(policies: dict[str, Any], deterministic: bool, log_probs: dict[str, float]) -> Callable[[dict[str, np.ndarray]], dict[str, int]]:
-    """Observations -> each agent's action from its SB3 policy (sampled or greedy), keeping the
-    log-probability of each action in ``log_probs``."""
+def acting(policies: dict[str, Any], generator: th.Generator | None, log_probs: dict[str, float]) -> Callable[[dict[str, np.ndarray]], dict[str, int]]:
+    """Observations -> each agent's action from its SB3 policy, drawn with ``generator`` (None:
+    the most likely action), keeping the log-probability of each action in ``log_probs``."""
 
     def choose(obs: dict[str, np.ndarray]) -> dict[str, int]:
         actions = {}
         with th.no_grad():
             for a, o in obs.items():
-                dist = policies[a].get_distribution(th.as_tensor(o, dtype=th.float32)[None])
-                action = dist.get_actions(deterministic=deterministic)
-                log_probs[a] = float(dist.log_prob(action))
-                actions[a] = int(action.item())
+                probs = policies[a].get_distribution(th.as_tensor(o, dtype=th.float32)[None]).distribution.probs[0]
+                action = int(probs.argmax()) if generator is None else int(th.multinomial(probs.double(), 1, generator=generator))
+                log_probs[a] = float(th.log(probs[action]))
+                actions[a] = action
         return actions
 
     return choose
@@ -198,15 +199,17 @@ def play(
     out: Path,
     label: str,
     seed: int,
-    deterministic: bool,
+    sampled: bool,
     gamma: float,
     factory: EnvFactory,
 ) -> tuple[dict[str, Any], dict[str, Decisions]]:
-    """One recorded episode of the policies in ``scenario``: its summary and every agent's decisions."""
+    """One recorded episode of the policies in ``scenario``: its summary and every agent's
+    decisions. ``sampled``: actions drawn with a generator seeded by ``seed``; else the most likely."""
     out.mkdir(parents=True, exist_ok=True)
     log_probs: dict[str, float] = {}
     env = DecisionRecorder(factory.evaluation(train_cfg, scenario, env_cfg, out / "sumo"), gamma, log_probs)
-    summary = run_episode(env, acting(policies, deterministic, log_probs), label, out, {"controller": label, "seed": seed}, seed, progress=False)
+    generator = th.Generator().manual_seed(int(seed)) if sampled else None
+    summary = run_episode(env, acting(policies, generator, log_probs), label, out, {"controller": label, "seed": seed}, seed, progress=False)
     return summary, env.decisions
 
 
@@ -241,7 +244,7 @@ def fine_tune(
     factory: EnvFactory | None = None,
 ) -> list[dict[str, Any]]:
     """Fine-tune ``policies`` (agent -> SB3 ActorCriticPolicy, changed in place) for ``real_scenario``;
-    return the curve: the greedy "real" summary after 0..R real episodes.
+    return the curve: the "real" evaluation summary after 0..R real episodes.
 
     Parameters
     ----------
@@ -264,7 +267,8 @@ def fine_tune(
     curve = []
 
     def evaluate(round_: int) -> None:
-        summary, _ = play(policies, train_cfg, real_scenario, env_cfg, out / f"round{round_}" / "evaluation", f"{config.method} after {round_}", base, True, config.gamma, factory)
+        sampled = train_cfg.ppo.evaluation_actions == "sampled"  # as the agents are evaluated elsewhere
+        summary, _ = play(policies, train_cfg, real_scenario, env_cfg, out / f"round{round_}" / "evaluation", f"{config.method} after {round_}", base, sampled, config.gamma, factory)
         curve.append({"real_episodes": round_, **summary})
         write_json(out / "curve.json", {"config": config.to_dict(), "curve": curve})
 
@@ -272,13 +276,13 @@ def fine_tune(
     rounds = 0 if config.method == "zero-shot" else config.real_episodes
     for r in range(1, rounds + 1):
         folder = out / f"round{r}"
-        _, real = play(policies, train_cfg, real_scenario, env_cfg, folder / "real", "real episode", base + 100 * r, False, config.gamma, factory)
+        _, real = play(policies, train_cfg, real_scenario, env_cfg, folder / "real", "real episode", base + 100 * r, True, config.gamma, factory)
         if config.method == "real-only":
             samples = real
         else:
             samples = {a: Decisions() for a in policies}
             for n in range(config.sim_episodes):
-                _, simulated = play(policies, train_cfg, sim_scenario, env_cfg, folder / f"sim{n}", "simulated episode", base + 100 * r + 1 + n, False, config.gamma, factory)
+                _, simulated = play(policies, train_cfg, sim_scenario, env_cfg, folder / f"sim{n}", "simulated episode", base + 100 * r + 1 + n, True, config.gamma, factory)
                 for a, d in simulated.items():
                     samples[a].extend(d)
         stats = update_policies(policies, real, samples, config, base + r)

@@ -1,7 +1,8 @@
 """Validation during training: a greedy episode of the current learners on the train demand.
 
 Every ``validation_every`` episodes the learners act greedily (no exploration, dropout off; PPO
-agents take their most likely action) for one episode of the training length on the train
+agents as ``ppo.evaluation_actions`` says, by default sampled with a generator of their own, seeded
+by the validation seed) for one episode of the training length on the train
 demand, always with the run's validation seed
 (one demand draw, so validations compare with each other, and never the test demand). It runs in
 this process between two training episodes and draws from none of the training's random
@@ -21,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env.simulation import libsumo_running
-from sb3_tsc.learners import BatchedGreedy, PolicyActing, SharedGreedy
+from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
@@ -71,11 +72,11 @@ class Validator:
             env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
             agents = list(env.unwrapped.possible_agents)
             if config.learners == SHARED and config.algorithm == "ppo":
-                greedy = PolicyActing({a: learners[SHARED] for a in agents}).act
+                greedy = evaluation_acting({a: learners[SHARED] for a in agents}, config.ppo.evaluation_actions, env_config.seed)
             elif config.learners == SHARED:
                 greedy = SharedGreedy(learners[SHARED], agents).act
             else:
-                greedy = PolicyActing(learners).act if config.algorithm == "ppo" else BatchedGreedy(learners).act
+                greedy = evaluation_acting(learners, config.ppo.evaluation_actions, env_config.seed) if config.algorithm == "ppo" else BatchedGreedy(learners).act
             run_config = {"validation_after_episodes": episodes_done, "train": config.to_dict(), "env": env_config.to_dict()}
             summary = run_episode(env, greedy, "validation", out, run_config, env_config.seed, progress=False)
         return {column: float(summary[key]) for key, column in VALIDATION_KEYS.items()}
