@@ -52,7 +52,8 @@ def sim2real_runs(scale: Scale, plan: dict[str, Any], seeds: tuple[int, ...], de
     for seed in seeds:
         base = f"{ROOT}/seed{seed}"
         e = real_evaluation_seed(seed)
-        train = {"config": sec["config"], "scheme": sec["scheme"], "seed": seed, "episodes": scale.train_episodes, "episode_s": scale.train_episode_s, **demand}
+        episodes = int(_scaled(sec, "train_episodes", scale)) if "train_episodes" in sec else scale.train_episodes
+        train = {"config": sec["config"], "scheme": sec["scheme"], "seed": seed, "episodes": episodes, "episode_s": scale.train_episode_s, **demand}
         sim_ckpt, dr_ckpt = f"{base}/training/sim", f"{base}/training/randomised"
         runs.append(RunSpec(sim_ckpt, "train", train))
         runs.append(RunSpec(dr_ckpt, "train", {**train, "randomise": randomise}))
