@@ -88,6 +88,7 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
     g.add_argument("--routes", nargs="+", help="route/trip files for --net")
     g.add_argument("--sumocfg", help="a SUMO configuration instead of --net/--routes")
+    g.add_argument("--reality", metavar="TOML", help="a stand-in for the real network: a TOML file of reality settings (drivers, demand, detectors; see docs)")
     t = p.add_argument_group("signals and SUMO")
     t.add_argument("--warmup-s", type=float, help=f"Max Pressure warm-up before control and metrics (default {ENV.warmup_s:g})")
     t.add_argument("--min-green-s", type=float, help=f"(default {TIMING.min_green_s:g})")
@@ -149,7 +150,25 @@ def _scenario_options(args: argparse.Namespace) -> dict[str, Any]:
         net=args.net,
         routes=args.routes,
         sumocfg=args.sumocfg,
+        reality=_settings_file(args.reality, "reality"),
+        randomise=_settings_file(getattr(args, "randomise", None), "randomise"),
     )
+
+
+def _settings_file(path: str | None, table: str) -> dict[str, Any] | None:
+    """The settings of a TOML file: its ``[table]``, or the whole file (None when no file is given)."""
+    import tomllib
+
+    if path is None:
+        return None
+    file = Path(path)
+    if not file.is_file():
+        raise ConfigError(f"--{table} file '{path}' does not exist; give a TOML file of {table} settings")
+    try:
+        data = tomllib.loads(file.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"--{table} file '{path}' is not valid TOML ({' '.join(str(exc).split())})") from None
+    return data.get(table, data)
 
 
 def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
@@ -182,8 +201,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         options = _scenario_options(args)
         scenario = ScenarioConfig(**options) if options.keys() & {"net", "sumocfg"} else None
         config = checkpoint_config(args.checkpoint, demand=args.demand, scenario=scenario, env=env)
-        if scenario is None and options.keys() & {"reading", "demand_scale"}:
-            config = replace(config, scenario=replace(config.scenario, **_given(reading=args.reading, demand_scale=args.demand_scale)))
+        if scenario is None and options.keys() & {"reading", "demand_scale", "reality"}:
+            changes = _given(reading=args.reading, demand_scale=args.demand_scale, reality=options.get("reality"))
+            config = replace(config, scenario=ScenarioConfig.from_dict({**config.scenario.to_dict(), **changes}))
         out = Path(args.out) if args.out else _default_out("evaluate-checkpoint")
     else:
         config = _eval_config(args)
@@ -376,6 +396,7 @@ def make_parser() -> argparse.ArgumentParser:
         metavar="K",
         help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from the config: {TRAIN.validation_every}, never)",
     )
+    tr.add_argument("--randomise", metavar="TOML", help="domain randomisation: a TOML file of reality ranges, e.g. tau_s = [0.8, 1.6]; each training episode draws its own")
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
     _add_episode_args(tr, default_seconds=f"from the config: {TRAIN.env.episode_s:g}", default_demand=f"from the config: {TRAIN.train_demand}", overwrite=False)
     _add_scenario_args(tr)

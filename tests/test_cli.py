@@ -100,6 +100,8 @@ BAD_INPUTS = [
     (["evaluate", "--seed", "-1"], "seed=-1 is outside"),
     (["train", "--seed", "-3", "--episodes", "1"], "seed=-3 is outside"),
     (["train", "--agent-id", "--episodes", "1"], "is for shared learners"),
+    (["evaluate", "--reality", "no/such/reality.toml"], "--reality file 'no/such/reality.toml' does not exist"),
+    (["train", "--randomise", "no/such/ranges.toml", "--episodes", "1"], "--randomise file 'no/such/ranges.toml' does not exist"),
     (["frobnicate"], "invalid choice"),
     (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
     (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),

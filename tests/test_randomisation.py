@@ -67,3 +67,30 @@ def test_every_episode_simulates_the_draw_of_its_seed(tmp_path):
     assert seen[0][0] != seen[1][0] and seen[0][1] != seen[1][1] and seen[0][2] != seen[1][2]
     # the route files are the episode's; the network stays the scenario's
     assert env.inputs.net_file.parent == tmp_path / "env"
+
+
+def test_the_command_line_evaluates_in_reality_and_refuses_bad_settings(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    run = [sys.executable, str(Path(__file__).resolve().parents[1] / "experiments" / "run.py")]
+    reality = tmp_path / "reality.toml"
+    reality.write_text("[reality]\nseed = 3\ntau_s = 1.5\ndemand_level = 1.2\nmiss_rate = 0.1\n")
+    out = tmp_path / "mp"
+    proc = subprocess.run([*run, "evaluate", "--rows", "2", "--cols", "2", "--seconds", "400", "--reality", str(reality), "--out", str(out), "--no-progress"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    described = json.loads((out / "config.json").read_text())["scenario"]["reality"]
+    assert described["tau_s"] == 1.5 and described["demand_level"] == 1.2 and described["miss_rate"] == 0.1
+    reality.write_text("sigma = 2.0\n")  # the settings may also fill the whole file
+    proc = subprocess.run([*run, "evaluate", "--reality", str(reality)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "sigma=2.0 is outside [0, 1]" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_randomised_training_is_evaluated_on_the_scenario_as_it_is():
+    from sb3_tsc.runner import TrainConfig
+
+    config = TrainConfig(scenario=ScenarioConfig(randomise={"tau_s": [0.8, 1.6]}))
+    assert config.training_scenario().randomise is not None and config.training_scenario().demand == "train"
+    assert config.evaluation_scenario().randomise is None and config.evaluation_scenario().demand == "test"

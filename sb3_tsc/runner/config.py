@@ -183,8 +183,9 @@ class TrainConfig:
 
     def evaluation_scenario(self, demand: str | None = None) -> ScenarioConfig:
         """Where its learners are evaluated by default: the same files, or the same grid (read the
-        same way) with ``demand`` (default ``eval_demand``)."""
-        base = self.training_scenario()
+        same way) with ``demand`` (default ``eval_demand``); a run trained over randomised
+        realities is evaluated on the scenario as it is (its reality, if any, kept)."""
+        base = replace(self.training_scenario(), randomise=None)
         if base.uses_files:
             return base
         return replace(base, probabilities=None, demand=demand or self.eval_demand)
