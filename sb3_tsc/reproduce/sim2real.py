@@ -40,6 +40,16 @@ def _scaled(sec: dict[str, Any], key: str, scale: Scale) -> Any:
     return value
 
 
+def describe(scale: Scale, sec: dict[str, Any]) -> str:
+    """The experiment's scale in words."""
+    episodes = int(_scaled(sec, "train_episodes", scale)) if "train_episodes" in sec else scale.train_episodes
+    return (
+        f"scale '{scale.name}': PPO agents trained {episodes} episodes of {scale.train_episode_s:g} s (train demand), "
+        f"real episodes of {float(_scaled(sec, 'real_episode_s', scale)):g} s, R = {sec.get('real_episodes')} real episodes, "
+        f"seeds [{', '.join(str(s) for s in scale.seeds)}]"
+    )
+
+
 def sim2real_runs(scale: Scale, plan: dict[str, Any], seeds: tuple[int, ...], demand: dict[str, Any]) -> list[RunSpec]:
     """Every run of the experiment (see the module's description)."""
     sec = plan.get("sim2real")
@@ -177,13 +187,13 @@ def report_sim2real(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path
             columns += [(key, label), (f"{key}_ci95", "+-")]
         sim_md = out / "ppo_in_simulation.md"
         sim_md.parent.mkdir(parents=True, exist_ok=True)
-        sim_md.write_text(f"# PPO agents in simulation, on the scheme comparison's test episodes ({scale.describe()})\n\n" + markdown_table(sim_rows, columns) + "\n")
+        sim_md.write_text(f"# PPO agents in simulation, on the scheme comparison's test episodes ({describe(scale, sec)}; the test episodes of {scale.eval_episode_s:g} s)\n\n" + markdown_table(sim_rows, columns) + "\n")
     columns = [("controller", "controller"), ("real_episodes", "real episodes used"), ("seeds", "seeds")]
     for key, label in QUANTITIES:
         columns += [(key, label), (f"{key}_ci95", "+-")]
     written = [write_csv(out / "curves.csv", rows), *([out / "ppo_in_simulation.md"] if sim_rows else [])]
     md = out / "curves.md"
-    md.write_text(f"# Policies trained in simulation, in \"real\" ({scale.describe()})\n\n" + markdown_table(rows, columns) + "\n")
+    md.write_text(f"# Policies trained in simulation, in \"real\" ({describe(scale, sec)})\n\n" + markdown_table(rows, columns) + "\n")
     written.append(md)
     written.append(_figure(rows, out / "curves.png"))
     return written
