@@ -87,7 +87,7 @@ def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
         **plan,
         "scales": {"tiny": {"train_episode_s": 400.0, "train_episodes": 1, "eval_episode_s": 400.0, "seeds": [0]}},
         "sim2real": {
-            **plan["sim2real"], "real_episode_s": 400.0, "real_episodes": 1, "sim_episodes": 1,
+            **plan["sim2real"], "train_episodes": 1, "real_episode_s": 400.0, "real_episodes": 1, "sim_episodes": 1,
             "methods": ["importance"], "controllers": ["max-pressure"], "fine_tune": {"epochs": 1, "critic_epochs": 2},
         },
     }  # fmt: skip
