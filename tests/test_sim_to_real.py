@@ -102,3 +102,26 @@ def test_a_short_run_of_each_method(tmp_path, method):
         # the sampled real episode and the simulated one ran where they should
         assert (tmp_path / method / "round1" / "real" / "summary.json").is_file()
         assert (tmp_path / method / "round1" / "sim0" / "summary.json").is_file() == (method == "importance")
+
+
+def test_simulated_episodes_in_worker_processes_give_the_same_decisions(tmp_path):
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    from sb3_tsc.runner.envs import EnvFactory
+    from sb3_tsc.runner.sim_to_real import simulate
+
+    th.manual_seed(1)
+    train_cfg = TrainConfig(scheme="idql", rows=2, cols=2)
+    env_cfg = EnvConfig(episode_s=200.0, warmup_s=60.0)
+    sim = ScenarioConfig(rows=2, cols=2, demand="test")
+    probe = EnvFactory().evaluation(train_cfg, sim, env_cfg, tmp_path / "probe")
+    policies = {a: ActorCriticPolicy(probe.observation_space(a), probe.action_space(a), lambda _: 3e-4, net_arch=dict(pi=[8], vf=[8])) for a in probe.possible_agents}
+    probe.close()
+    runs = {}
+    for workers in (1, 2):
+        jobs = [(tmp_path / f"w{workers}" / f"sim{n}", 100 + n) for n in range(2)]
+        runs[workers] = simulate(policies, train_cfg, sim, env_cfg, jobs, FineTuneConfig(sim_episodes=2, sim_workers=workers), EnvFactory())
+    for one, two in zip(runs[1], runs[2]):
+        for a in policies:
+            assert one[a].actions == two[a].actions and one[a].rewards == two[a].rewards and one[a].log_prob == two[a].log_prob
+    assert runs[1][0]["X11"].actions != runs[1][1]["X11"].actions or runs[1][0]["X11"].rewards != runs[1][1]["X11"].rewards

@@ -8,7 +8,8 @@ Read top to bottom (:func:`fine_tune`):
         per agent: fit the real action-value critic to that episode's returns
         the samples to learn from:
             real-only:  that real episode's decisions
-            importance: N simulated episodes of the same policies (thesis 6.3 to 6.6)
+            importance: N simulated episodes of the same policies (thesis 6.3 to 6.6),
+                        sim_workers of them at once in their own processes
         per agent: update the policy from the samples, each weighted by its importance ratio
           and its real advantage, clipped and stopped at the trust range
         evaluate the policies in "real": the curve's point r
@@ -61,6 +62,9 @@ class FineTuneConfig:
         R, the real episodes used.
     sim_episodes:
         N, simulated episodes per round (``importance``).
+    sim_workers:
+        Simulated episodes run at once, each in its own process (1: one after the other; the
+        decisions are the same either way).
     gamma:
         Discount per control step of the real returns.
     clip_range, target_kl, epochs, batch_size, learning_rate:
@@ -74,6 +78,7 @@ class FineTuneConfig:
     method: str = "importance"
     real_episodes: int = 3
     sim_episodes: int = 2
+    sim_workers: int = 1
     gamma: float = 0.99
     clip_range: float = 0.2
     target_kl: float | None = 0.02
@@ -89,7 +94,7 @@ class FineTuneConfig:
         object.__setattr__(self, "critic_hidden", tuple(int(h) for h in self.critic_hidden))
         if self.method not in METHODS:
             raise ConfigError(f"unknown fine-tuning method '{self.method}'; choose one of {', '.join(METHODS)}")
-        for name in ("real_episodes", "sim_episodes", "epochs", "batch_size", "critic_epochs"):
+        for name in ("real_episodes", "sim_episodes", "sim_workers", "epochs", "batch_size", "critic_epochs"):
             if getattr(self, name) < (0 if name == "real_episodes" else 1):
                 raise ConfigError(f"fine_tune setting {name}={getattr(self, name)} is too small; give a positive count")
         if not 0.0 < self.gamma <= 1.0 or self.clip_range <= 0 or self.learning_rate <= 0:
@@ -213,6 +218,28 @@ def play(
     return summary, env.decisions
 
 
+def _simulated_episode(policies: dict[str, Any], train_cfg: TrainConfig, scenario: Any, env_cfg: Any, out: Path, seed: int, gamma: float, factory: EnvFactory) -> dict[str, Decisions]:
+    """One simulated data episode (in a worker process when several run at once)."""
+    th.set_num_threads(1)
+    return play(policies, train_cfg, scenario, env_cfg, out, "simulated episode", seed, True, gamma, factory)[1]
+
+
+def simulate(
+    policies: dict[str, Any], train_cfg: TrainConfig, scenario: Any, env_cfg: Any, jobs: list[tuple[Path, int]], config: "FineTuneConfig", factory: EnvFactory
+) -> list[dict[str, Decisions]]:
+    """The decisions of the simulated episodes ``jobs`` (folder, seed), in their order: one after
+    the other, or ``config.sim_workers`` at a time in fresh processes (one SUMO each). Every
+    episode draws from its own seeded generator, so both give the same decisions."""
+    if config.sim_workers == 1 or len(jobs) == 1:
+        return [_simulated_episode(policies, train_cfg, scenario, env_cfg, out, seed, config.gamma, factory) for out, seed in jobs]
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    with cf.ProcessPoolExecutor(min(config.sim_workers, len(jobs)), mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(_simulated_episode, policies, train_cfg, scenario, env_cfg, out, seed, config.gamma, factory) for out, seed in jobs]
+        return [f.result() for f in futures]
+
+
 def update_policies(policies: dict[str, Any], real: dict[str, Decisions], samples: dict[str, Decisions], config: FineTuneConfig, round_seed: int) -> dict[str, dict[str, float]]:
     """Per agent: fit the real critic on ``real``, then update its policy from ``samples``."""
     stats = {}
@@ -281,8 +308,8 @@ def fine_tune(
             samples = real
         else:
             samples = {a: Decisions() for a in policies}
-            for n in range(config.sim_episodes):
-                _, simulated = play(policies, train_cfg, sim_scenario, env_cfg, folder / f"sim{n}", "simulated episode", base + 100 * r + 1 + n, True, config.gamma, factory)
+            jobs = [(folder / f"sim{n}", base + 100 * r + 1 + n) for n in range(config.sim_episodes)]
+            for simulated in simulate(policies, train_cfg, sim_scenario, env_cfg, jobs, config, factory):
                 for a, d in simulated.items():
                     samples[a].extend(d)
         stats = update_policies(policies, real, samples, config, base + r)
