@@ -10,7 +10,8 @@ from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner import ScenarioConfig
 from sb3_tsc.runner.config import TrainConfig
-from sb3_tsc.runner.sim_to_real import METHODS, DecisionRecorder, FineTuneConfig, fine_tune
+from sb3_tsc.runner.decisions import DecisionRecorder
+from sb3_tsc.runner.sim_to_real import METHODS, FineTuneConfig, fine_tune
 
 
 class Scripted:
@@ -107,8 +108,8 @@ def test_a_short_run_of_each_method(tmp_path, method):
 def test_simulated_episodes_in_worker_processes_give_the_same_decisions(tmp_path):
     from stable_baselines3.common.policies import ActorCriticPolicy
 
+    from sb3_tsc.runner.decisions import simulate
     from sb3_tsc.runner.envs import EnvFactory
-    from sb3_tsc.runner.sim_to_real import simulate
 
     th.manual_seed(1)
     train_cfg = TrainConfig(scheme="idql", rows=2, cols=2)
@@ -120,7 +121,7 @@ def test_simulated_episodes_in_worker_processes_give_the_same_decisions(tmp_path
     runs = {}
     for workers in (1, 2):
         jobs = [(tmp_path / f"w{workers}" / f"sim{n}", 100 + n) for n in range(2)]
-        runs[workers] = simulate(policies, train_cfg, sim, env_cfg, jobs, FineTuneConfig(sim_episodes=2, sim_workers=workers), EnvFactory())
+        runs[workers] = simulate(policies, train_cfg, sim, env_cfg, jobs, 0.99, workers, EnvFactory())
     for one, two in zip(runs[1], runs[2]):
         for a in policies:
             assert one[a].actions == two[a].actions and one[a].rewards == two[a].rewards and one[a].log_prob == two[a].log_prob
