@@ -34,14 +34,14 @@ from pettingzoo import ParallelEnv
 
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
-from sb3_tsc.env.sensing import fit_detectors, zone_mean_waits
+from sb3_tsc.env.sensing import fit_detectors
 from sb3_tsc.env.signals import StageTimer
 from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
 from sb3_tsc.env.stage_program import stage_program, write_stage_programs
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 from sb3_tsc.env.turns import TurnCounter
-from sb3_tsc.env.zones import ZoneWaiting
+from sb3_tsc.env.zones import ZoneWaiting, zone_mean_waits
 from sb3_tsc.errors import ConfigError, EpisodeError, SumoError
 
 

@@ -216,23 +216,3 @@ def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[Netw
         return probe, None
     detectors = Detectors(noise, probe.lanes)
     return (SpeedProbe.from_probe(probe) if detectors.needs_speeds else probe), detectors
-
-
-def zone_mean_waits(agent_lanes: dict[str, np.ndarray], lane_ids: list[list[str]], accumulated_wait_s: dict[str, float]) -> dict[str, float]:
-    """Each agent's mean accumulated waiting of the vehicles in its zone (NaN when empty), as
-    :class:`~sb3_tsc.env.zones.ZoneWaiting` reports it, without touching the reward's state.
-
-    Parameters
-    ----------
-    agent_lanes:
-        Agent -> indices of its incoming lanes in the probe's readings.
-    lane_ids:
-        Vehicles on each sensed lane.
-    accumulated_wait_s:
-        Every vehicle's accumulated waiting.
-    """
-    out: dict[str, float] = {}
-    for agent, idx in agent_lanes.items():
-        waits = [accumulated_wait_s.get(v, 0.0) for k in idx for v in lane_ids[int(k)]]
-        out[agent] = sum(waits) / len(waits) if waits else float("nan")
-    return out

@@ -56,3 +56,24 @@ class ZoneWaiting:
             delays[agent] = total / n if n else math.nan
         self.entry = entry
         return delays
+
+
+def zone_mean_waits(agent_lanes: dict[str, np.ndarray], lane_ids: list[list[str]], accumulated_wait_s: dict[str, float]) -> dict[str, float]:
+    """Each agent's mean accumulated waiting of the vehicles in its zone (NaN when empty), as
+    :meth:`ZoneWaiting.update` reports it, without touching the reward's state (the true delays
+    beside a reward read through imperfect detectors).
+
+    Parameters
+    ----------
+    agent_lanes:
+        Agent -> indices of its incoming lanes in the probe's readings.
+    lane_ids:
+        Vehicles on each sensed lane.
+    accumulated_wait_s:
+        Every vehicle's accumulated waiting.
+    """
+    out: dict[str, float] = {}
+    for agent, idx in agent_lanes.items():
+        waits = [accumulated_wait_s.get(v, 0.0) for k in idx for v in lane_ids[int(k)]]
+        out[agent] = sum(waits) / len(waits) if waits else float("nan")
+    return out

@@ -24,6 +24,7 @@ _WHERE = {
     "LockstepPPO": "on_policy",
     "PolicyActing": "on_policy",
     "evaluation_acting": "on_policy",
+    "draw_action": "on_policy",
     "make_ppo": "on_policy",
     "DecisionRolloutBuffer": "rollouts",
     "DecisionStream": "rollouts",

@@ -179,8 +179,12 @@ class PolicyActing:
 
     def sample_with(self, observations: dict[str, np.ndarray], generator: th.Generator) -> dict[str, int]:
         """An action drawn from every agent's policy with ``generator`` (a seeded evaluation)."""
-        probs = self.probabilities(observations)
-        return {agent: int(th.multinomial(th.as_tensor(p, dtype=th.float64), 1, generator=generator)) for agent, p in probs.items()}
+        return {agent: draw_action(th.as_tensor(p), generator) for agent, p in self.probabilities(observations).items()}
+
+
+def draw_action(probs: th.Tensor, generator: th.Generator | None) -> int:
+    """An action drawn from ``probs`` with ``generator``, or the most likely one (None)."""
+    return int(probs.argmax()) if generator is None else int(th.multinomial(probs.double(), 1, generator=generator))
 
 
 def evaluation_acting(models: dict[str, Any], evaluation_actions: str, seed: int) -> Any:

@@ -25,7 +25,7 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce.specs import RunSpec, Scale
-from sb3_tsc.reproduce.tables import ci95, markdown_table, write_csv
+from sb3_tsc.reproduce.tables import ci95, load_summaries, markdown_table, write_csv
 from sb3_tsc.runner.sim_to_real import METHODS, real_evaluation_seed
 
 ROOT = "sim_to_real"
@@ -112,11 +112,6 @@ def execute_fine_tune(run: RunSpec, root: Path, scenario_of: Any) -> None:
 QUANTITIES = (("mean_avg_delay_s", "delay (s)"), ("trip_delay_s", "trip delay (s)"), ("throughput_veh_h", "throughput (veh/h)"))
 
 
-def _summary(folder: Path) -> dict[str, Any] | None:
-    path = folder / "summary.json"
-    return json.loads(path.read_text()) if path.is_file() else None
-
-
 def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controllers: list[str]) -> list[dict[str, Any]]:
     """Rows of the curves table: every method after 0..R real episodes, the controllers in "real"
     and in simulation; mean and 95 % interval over the seeds of each quantity."""
@@ -130,8 +125,7 @@ def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controlle
                     groups.setdefault((method, str(point["real_episodes"])), []).append(point)
         for world in ("real", "sim"):
             for controller in [*controllers, *(["ppo"] if world == "sim" else [])]:
-                s = _summary(base / world / controller)
-                if s is not None:
+                for s in load_summaries([base / world / controller]):
                     groups.setdefault((f"{controller} ({world})", "-"), []).append(s)
     rows = []
     for (name, episodes), summaries in groups.items():
@@ -161,7 +155,7 @@ def simulation_rows(root: Path, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
     """Do the PPO agents learn? Their test episodes beside the DQN schemes' and the controllers'."""
     rows = []
     for name, pattern in SIMULATION_ROWS.items():
-        summaries = [s for s in (_summary(root / pattern.format(root=ROOT, seed=seed)) for seed in seeds) if s is not None]
+        summaries = load_summaries(root / pattern.format(root=ROOT, seed=seed) for seed in seeds)
         if not summaries:
             continue
         row: dict[str, Any] = {"controller": name, "seeds": len(summaries)}

@@ -17,6 +17,7 @@ import numpy as np
 import torch as th
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from sb3_tsc.learners import draw_action
 from sb3_tsc.learners.importance import discounted_returns
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
@@ -98,7 +99,7 @@ def acting(policies: dict[str, Any], generator: th.Generator | None, log_probs: 
         with th.no_grad():
             for a, o in obs.items():
                 probs = policies[a].get_distribution(th.as_tensor(o, dtype=th.float32)[None]).distribution.probs[0]
-                action = int(probs.argmax()) if generator is None else int(th.multinomial(probs.double(), 1, generator=generator))
+                action = draw_action(probs, generator)
                 log_probs[a] = float(th.log(probs[action]))
                 actions[a] = action
         return actions

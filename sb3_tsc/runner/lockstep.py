@@ -120,30 +120,47 @@ class Lockstep:
             summary.update(epsilon=self.exploration_rate(), global_step=self.global_step, wall_s=wall_s)
             summaries.append(summary)
         models = {a: lr.model for a, lr in self.learners.items()}
-        best = False
-        if self.validator.due(episodes_done, len(steps)):
-            sims.release()
-            validation = self.validator.run(models, episodes_done)
-            summaries[-1].update(validation)
-            best = self.validator.record(validation, episodes_done)
-        for summary in summaries:
-            self.logger.episode(summary)
-        state = {
-            "global_step": self.global_step,
-            "config": self.config.to_dict(),
-            "mode": "independent",
-            "agents": list(self.learners),
-            "best_validation": self.validator.best,
-        }
-        saved = save_checkpoint(self.run_dir, episodes_done, models, state, save_buffers=self.config.save_replay_buffers)
-        for summary in summaries:
-            self.logger.episode_scalars(summary)
-        if best:
-            self.validator.keep_best(saved)
-        if echo:
-            for summary in summaries:
-                print(episode_line(summary, self.config, saved), flush=True)
+        state = {"global_step": self.global_step, "config": self.config.to_dict(), "mode": "independent", "agents": list(self.learners)}
+        close_round(self, sims, summaries, models, state, episodes_done, echo, save_buffers=self.config.save_replay_buffers)
         return summaries
+
+
+def close_round(
+    loop: Any, sims: Any, summaries: list[dict[str, Any]], models: dict[str, Any], state: dict[str, Any], episodes_done: int, echo: bool, save_buffers: bool = False
+) -> None:
+    """The end of a round of episodes in every lockstep loop: validate if due, write the episodes'
+    rows, checkpoint (``state`` plus the best validation), then their TensorBoard points, keep the
+    best learners, and print the episode lines.
+
+    Parameters
+    ----------
+    loop:
+        The learners' side of the loop (its ``config``, ``run_dir``, ``logger`` and ``validator``).
+    sims:
+        The simulations (released for a validation).
+    summaries:
+        One summary per finished episode (a validation joins the last).
+    models, state:
+        What the checkpoint holds.
+    episodes_done:
+        Episodes finished with this round.
+    """
+    best = False
+    if loop.validator.due(episodes_done, len(summaries)):
+        sims.release()
+        validation = loop.validator.run(models, episodes_done)
+        summaries[-1].update(validation)
+        best = loop.validator.record(validation, episodes_done)
+    for summary in summaries:
+        loop.logger.episode(summary)
+    saved = save_checkpoint(loop.run_dir, episodes_done, models, {**state, "best_validation": loop.validator.best}, save_buffers=save_buffers)
+    for summary in summaries:
+        loop.logger.episode_scalars(summary)
+    if best:
+        loop.validator.keep_best(saved)
+    if echo:
+        for summary in summaries:
+            print(episode_line(summary, loop.config, saved), flush=True)
 
 
 def run_round(sims, lockstep: Lockstep, episodes: list[int], bar: EpisodeBar) -> list[SimStep]:

@@ -29,12 +29,12 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import LockstepPPO, PolicyActing, make_ppo
-from sb3_tsc.runner.checkpoint import ALGORITHM_KEY, load_learners, restore_random_states, save_checkpoint
+from sb3_tsc.runner.checkpoint import ALGORITHM_KEY, load_learners, restore_random_states
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.context import TrainingRun
-from sb3_tsc.runner.lockstep import open_simulations
+from sb3_tsc.runner.lockstep import close_round, open_simulations
 from sb3_tsc.runner.logging import RunLogger
-from sb3_tsc.runner.progress import EpisodeBar, episode_line
+from sb3_tsc.runner.progress import EpisodeBar
 from sb3_tsc.runner.simulations import SimStep
 from sb3_tsc.runner.validation import Validator
 
@@ -110,31 +110,15 @@ class PolicyGradient:
         """Validate if due, log the finished episodes, checkpoint."""
         summaries = [{**step.summary, "epsilon": None, "global_step": self.global_step, "wall_s": wall_s} for step in steps]
         models = {n: learner.model for n, learner in self.learners.items()}
-        best = False
-        if self.validator.due(episodes_done, len(steps)):
-            sims.release()
-            validation = self.validator.run(models, episodes_done)
-            summaries[-1].update(validation)
-            best = self.validator.record(validation, episodes_done)
-        for summary in summaries:
-            self.logger.episode(summary)
         state = {
             "global_step": self.global_step,
             "config": self.config.to_dict(),
             "mode": SHARED if SHARED in self.learners else "independent",
             ALGORITHM_KEY: "ppo",
             "agents": list(self.route),
-            "best_validation": self.validator.best,
             ROLLOUTS_KEY: {n: learner.state() for n, learner in self.learners.items()},
         }
-        saved = save_checkpoint(self.run_dir, episodes_done, models, state)
-        for summary in summaries:
-            self.logger.episode_scalars(summary)
-        if best:
-            self.validator.keep_best(saved)
-        if echo:
-            for summary in summaries:
-                print(episode_line(summary, self.config, saved), flush=True)
+        close_round(self, sims, summaries, models, state, episodes_done, echo)
         return summaries
 
 
