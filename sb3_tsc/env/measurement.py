@@ -91,13 +91,18 @@ class NetworkProbe:
         return self.api.junction.getContextSubscriptionResults(self._anchor) or {}
 
     def read(self) -> Snapshot:
+        """This instant's reading."""
+        return self.read_from(self.vehicles())
+
+    def read_from(self, vehicles: dict[str, dict[int, object]]) -> Snapshot:
+        """The reading made of ``vehicles``, this instant's results of the subscription
+        (:meth:`vehicles`)."""
         api = self.api
         n = len(self.lanes)
         count = [0] * n
         halting = [0] * n
         ids: list[list[str]] = [[] for _ in range(n)]
         zones_of_lane = self.zones_of_lane
-        vehicles = self.vehicles()
         acc = {v: d[_WAIT] for v, d in vehicles.items()}
         fuel = float(sum(d[_FUEL] for d in vehicles.values()))
         for v, d in vehicles.items():

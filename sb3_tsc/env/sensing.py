@@ -104,25 +104,28 @@ class SpeedSnapshot(Snapshot):
     speed_mps: dict[str, float] = field(default_factory=dict)
 
 
-class SpeedProbe(NetworkProbe):
-    """A :class:`NetworkProbe` whose readings are :class:`SpeedSnapshot`: the speeds come from
-    the same subscription results the reading sorts, so no call to SUMO is added."""
+class SpeedProbe:
+    """Reads with a :class:`NetworkProbe` and keeps every vehicle's speed too
+    (:class:`SpeedSnapshot`), from the same subscription results: no call to SUMO is added.
 
-    @classmethod
-    def from_probe(cls, probe: NetworkProbe) -> "SpeedProbe":
-        """The same probe (lanes, zones, subscription), reading speeds too."""
-        new = cls.__new__(cls)
-        new.__dict__.update(vars(probe))
-        new._last = {}
-        return new
+    Parameters
+    ----------
+    probe:
+        The env's probe (its lanes, zones and subscription).
+    """
 
-    def vehicles(self) -> dict[str, dict[int, object]]:
-        self._last = super().vehicles()
-        return self._last
+    def __init__(self, probe: NetworkProbe) -> None:
+        self.probe = probe
+        self.lanes = probe.lanes
+        self.index = probe.index
+
+    def attach(self, api) -> None:
+        self.probe.attach(api)
 
     def read(self) -> SpeedSnapshot:
-        snap = super().read()
-        return SpeedSnapshot(**vars(snap), speed_mps={v: d[tc.VAR_SPEED] for v, d in self._last.items()})
+        vehicles = self.probe.vehicles()
+        snap = self.probe.read_from(vehicles)
+        return SpeedSnapshot(**vars(snap), speed_mps={v: d[tc.VAR_SPEED] for v, d in vehicles.items()})
 
 
 class Detectors:
@@ -201,7 +204,7 @@ class Detectors:
         return noisy_count, noisy_halting
 
 
-def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[NetworkProbe, Detectors | None]:
+def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[NetworkProbe | SpeedProbe, Detectors | None]:
     """The probe to read with and the detectors to apply (``probe`` itself and None when the
     detectors are perfect, so the reading is exactly the probe's).
 
@@ -215,4 +218,4 @@ def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[Netw
     if noise is None or noise.is_identity:
         return probe, None
     detectors = Detectors(noise, probe.lanes)
-    return (SpeedProbe.from_probe(probe) if detectors.needs_speeds else probe), detectors
+    return (SpeedProbe(probe) if detectors.needs_speeds else probe), detectors
