@@ -234,7 +234,8 @@ def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_
     stages = {a: s.n_stages for a, s in env.lights.items()}
     t0 = time.perf_counter()
     env.reset(seed=seed)
-    mp_controller.reset(env)
+    if mode != "random":  # Max Pressure has the env count turning movements; random actions read none
+        mp_controller.reset(env)
     steps = 0
     while env.agents:
         if mode == "random":

@@ -29,6 +29,36 @@ import numpy as np
 from sb3_tsc.errors import ConfigError
 
 
+class _Layout:
+    """Every light's movements in one array, and each stage as a row of movement counts, so
+    that one control step's pressures are a handful of array operations."""
+
+    def __init__(self, lights: dict[str, Any], saturation_flow_veh_h_per_lane: float) -> None:
+        self.lights = lights
+        self.movements = [mv for spec in lights.values() for mv in spec.movements]
+        index = {mv: k for k, mv in enumerate(self.movements)}
+        self.from_edges = sorted({l for l, _m in self.movements})
+        self.to_edges = sorted({m for _l, m in self.movements})
+        from_at = {e: k for k, e in enumerate(self.from_edges)}
+        to_at = {e: k for k, e in enumerate(self.to_edges)}
+        self.from_idx = np.array([from_at[l] for l, _m in self.movements], dtype=np.intp)
+        self.to_idx = np.array([to_at[m] for _l, m in self.movements], dtype=np.intp)
+        self.share_keys = [(from_at[l], m) for l, m in self.movements]
+        self.saturation = np.array(
+            [saturation_flow_veh_h_per_lane * len(spec.edge_lanes[l]) for spec in lights.values() for l, _m in spec.movements]
+        )
+        rows, self.stage_slices = [], {}
+        for agent, spec in lights.items():
+            first = len(rows)
+            for k in range(spec.n_stages):
+                row = np.zeros(len(self.movements))
+                for mv in spec.stage_movements(k):
+                    row[index[mv]] += 1.0
+                rows.append(row)
+            self.stage_slices[agent] = slice(first, len(rows))
+        self.stages = np.array(rows).reshape(len(rows), len(self.movements))
+
+
 class MaxPressure:
     """Max Pressure controller.
 
@@ -40,45 +70,38 @@ class MaxPressure:
 
     def __init__(self, saturation_flow_veh_h_per_lane: float = 1800.0) -> None:
         self.saturation_flow_veh_h_per_lane = saturation_flow_veh_h_per_lane
-        self._stage_movements: dict[str, list[list[tuple[str, str]]]] = {}
+        self._layout: _Layout | None = None
 
     def reset(self, env: Any) -> None:
         env.count_turns()  # the turning proportions of equation 5.1
-        self._stage_movements = {
-            agent: [spec.stage_movements(k) for k in range(spec.n_stages)] for agent, spec in env.lights.items()
-        }
+        self._layout = _Layout(env.lights, self.saturation_flow_veh_h_per_lane)
 
-    def stage_pressures(self, env: Any, agent: str, downstream_cache: dict[str, float] | None = None) -> list[float]:
-        """Pressure of each stage of ``agent`` (equation 5.2).
-
-        ``downstream_cache`` keeps the downstream term of each edge for the other lights of the
-        same control step (it depends on the edge only).
-        """
-        spec = env.lights[agent]
-        queues = env.edge_queues
+    def _pressures(self, env: Any) -> tuple[_Layout, np.ndarray]:
+        """Every stage's pressure (equation 5.2), the stages of each light in a row."""
+        layout = self._layout
+        if layout is None or layout.lights is not env.lights:
+            layout = self._layout = _Layout(env.lights, self.saturation_flow_veh_h_per_lane)
+        queues = env.edge_queues.get
+        shares = env.turn_proportions
         controlled_entries = env.controlled_edges
-        cache = downstream_cache if downstream_cache is not None else {}
 
         def downstream(m: str) -> float:
-            value = cache.get(m)
-            if value is None:
-                q_m = queues.get(m, 0.0)
-                if m not in controlled_entries:
-                    value = q_m
-                else:
-                    value = sum(p * (q_m * p) for p in env.turn_proportions(m).values())
-                cache[m] = value
-            return value
+            q_m = queues(m, 0.0)
+            if m not in controlled_entries:
+                return q_m
+            return sum(p * (q_m * p) for p in shares(m).values())
 
-        weights: dict[tuple[str, str], float] = {}
-        for l, m in spec.movements:
-            p_lm = env.turn_proportions(l).get(m, 0.0)
-            saturation = self.saturation_flow_veh_h_per_lane * len(spec.edge_lanes[l])
-            weights[(l, m)] = saturation * (queues.get(l, 0.0) * p_lm - downstream(m))
-        stages = self._stage_movements.get(agent)
-        if stages is None:
-            stages = self._stage_movements[agent] = [spec.stage_movements(k) for k in range(spec.n_stages)]
-        return [sum(weights[mv] for mv in moves) for moves in stages]
+        from_shares = [shares(l) for l in layout.from_edges]
+        share = np.array([from_shares[k].get(m, 0.0) for k, m in layout.share_keys])
+        q_from = np.array([queues(l, 0.0) for l in layout.from_edges])
+        down = np.array([downstream(m) for m in layout.to_edges])
+        weights = layout.saturation * (q_from[layout.from_idx] * share - down[layout.to_idx])
+        return layout, layout.stages @ weights
+
+    def stage_pressures(self, env: Any, agent: str) -> list[float]:
+        """Pressure of each stage of ``agent`` (equation 5.2)."""
+        layout, pressures = self._pressures(env)
+        return pressures[layout.stage_slices[agent]].tolist()
 
     def choose(self, pressures: list[float], current: int, must_switch: bool) -> int:
         """See :func:`choose_stage`."""
@@ -86,11 +109,9 @@ class MaxPressure:
 
     def act(self, env: Any) -> dict[str, int]:
         env.count_turns()  # idempotent; keeps the count going when reset was skipped
-        requests = {}
-        downstream: dict[str, float] = {}
-        for agent, timer in env.timers.items():
-            requests[agent] = choose_stage(self.stage_pressures(env, agent, downstream), timer.stage, timer.must_switch)
-        return requests
+        layout, pressures = self._pressures(env)
+        slices = layout.stage_slices
+        return {agent: choose_stage(pressures[slices[agent]].tolist(), timer.stage, timer.must_switch) for agent, timer in env.timers.items()}
 
 
 def choose_stage(pressures: list[float], current: int, must_switch: bool) -> int:

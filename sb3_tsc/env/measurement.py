@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 from traci import constants as tc
@@ -23,6 +24,7 @@ HALTING_SPEED_MPS = 0.1
 
 _VEHICLE_VARS = [tc.VAR_LANE_ID, tc.VAR_LANEPOSITION, tc.VAR_SPEED, tc.VAR_ACCUMULATED_WAITING_TIME, tc.VAR_FUELCONSUMPTION]
 _LANE, _POSITION, _SPEED, _WAIT, _FUEL = _VEHICLE_VARS
+_lane_of, _wait_of, _fuel_of = itemgetter(_LANE), itemgetter(_WAIT), itemgetter(_FUEL)
 
 
 @dataclass
@@ -99,28 +101,29 @@ class NetworkProbe:
         (:meth:`vehicles`)."""
         api = self.api
         n = len(self.lanes)
-        count = [0] * n
-        halting = [0] * n
         ids: list[list[str]] = [[] for _ in range(n)]
-        zones_of_lane = self.zones_of_lane
-        acc = {v: d[_WAIT] for v, d in vehicles.items()}
-        fuel = float(sum(d[_FUEL] for d in vehicles.values()))
-        for v, d in vehicles.items():
-            zones = zones_of_lane.get(d[_LANE])
-            if zones is None:
+        seen: list[int] = []  # a sensed lane's index once per vehicle in its zone
+        halted: list[int] = []  # the same, for the vehicles halting
+        zones_get = self.zones_of_lane.get
+        values = vehicles.values()
+        acc = dict(zip(vehicles, map(_wait_of, values)))
+        fuel = float(sum(map(_fuel_of, values)))
+        for v, zones, d in zip(vehicles, map(zones_get, map(_lane_of, values)), values):
+            if zones is None:  # most vehicles on a busy network are on no sensed lane
                 continue
             position = d[_POSITION]
             halts = d[_SPEED] < HALTING_SPEED_MPS
             for k, start in zones:
                 if position >= start:
-                    count[k] += 1
-                    halting[k] += halts
+                    seen.append(k)
                     ids[k].append(v)
+                    if halts:
+                        halted.append(k)
         stat = api.simulation.getParameter
         return Snapshot(
             time_s=api.simulation.getTime(),
-            lane_count=np.array(count, dtype=np.float64),
-            lane_halting=np.array(halting, dtype=np.float64),
+            lane_count=np.bincount(seen, minlength=n).astype(np.float64),
+            lane_halting=np.bincount(halted, minlength=n).astype(np.float64),
             lane_ids=ids,
             accumulated_wait_s=acc,
             fuel_mg_s=fuel,

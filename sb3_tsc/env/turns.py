@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 
 class TurnCounter:
     """Counts movements between sensed edges, one probe reading at a time.
@@ -27,16 +29,20 @@ class TurnCounter:
     def __init__(self, lanes: list[str], lane_edge: dict[str, str], movements: set[tuple[str, str]]) -> None:
         self.lanes = list(lanes)
         self.lane_edge = dict(lane_edge)
+        self._lane_edges = [self.lane_edge[lane] for lane in self.lanes]
         self.movements = set(movements)
+        self.order = sorted(self.movements)  # the counts' order: by incoming edge, then outgoing
         self.movements_from: dict[str, list[str]] = {}
-        for l, m in sorted(self.movements):
+        for l, m in self.order:
             self.movements_from.setdefault(l, []).append(m)
+        from_at = {l: k for k, l in enumerate(self.movements_from)}
+        self._from_idx = np.array([from_at[l] for l, _m in self.order], dtype=np.intp)
         self._shares: dict[str, dict[str, float]] | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget every vehicle; every movement back to the prior count of 1."""
-        self.counts = {m: 1.0 for m in self.movements}
+        self.counts = {m: 1.0 for m in self.order}
         self.last_edge: dict[str, str] = {}
         self._shares = None
 
@@ -50,9 +56,8 @@ class TurnCounter:
         current: dict[str, str] = {}
         counts = self.counts
         movements = self.movements
-        for k, lane in enumerate(self.lanes):
-            edge = self.lane_edge[lane]
-            for v in lane_ids[k]:
+        for edge, vehicles in zip(self._lane_edges, lane_ids):
+            for v in vehicles:
                 current[v] = edge
                 prev = last.get(v)
                 if prev is not None and prev != edge and (prev, edge) in movements:
@@ -67,10 +72,9 @@ class TurnCounter:
     def shares(self) -> dict[str, dict[str, float]]:
         """Edge -> share of its counted vehicles towards each downstream edge (computed when read)."""
         if self._shares is None:
-            counts = self.counts
-            shares: dict[str, dict[str, float]] = {}
-            for edge, outs in self.movements_from.items():
-                total = sum(counts[(edge, m)] for m in outs)
-                shares[edge] = {m: counts[(edge, m)] / total for m in outs}
-            self._shares = shares
+            counts = np.fromiter(self.counts.values(), np.float64, len(self.order))
+            # whole counts: their sums, and so the shares, do not depend on the order of addition
+            totals = np.bincount(self._from_idx, weights=counts, minlength=len(self.movements_from))
+            share = iter((counts / totals[self._from_idx]).tolist())
+            self._shares = {edge: {m: next(share) for m in outs} for edge, outs in self.movements_from.items()}
         return self._shares
