@@ -249,10 +249,11 @@ def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_
     return wall, steps
 
 
-def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> float:
-    """Bare SUMO (no outputs) replaying an env run's steps and signal changes: wall s. With
-    ``subscribed``, the env's one vehicle subscription is read after every step as well: the floor
-    of any env that reads every vehicle's state once per control step."""
+def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> tuple[float, float]:
+    """Bare SUMO (no outputs) replaying an env run's steps and signal changes: (wall s, s spent
+    taking the subscription's results). With ``subscribed``, the env's one vehicle subscription is
+    read after every step as well: the floor of any env that reads every vehicle's state once per
+    control step."""
     from sb3_tsc.env.measurement import NetworkProbe
     from sb3_tsc.env.simulation import Simulation
 
@@ -264,16 +265,19 @@ def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> 
     t0 = time.perf_counter()
     step, lights = api.simulationStep, api.trafficlight
     calls = {name: getattr(lights, name) for name in RecordingTrafficLights.RECORDED}
+    read_s = 0.0
     for op in ops:
         if op[0] == "step":
             step(*op[1:])
             if subscribed:
+                t_read = time.perf_counter()
                 probe.vehicles()
+                read_s += time.perf_counter() - t_read
         else:
             calls[op[0]](*op[1:])
     wall = time.perf_counter() - t0
     sim.close()
-    return wall
+    return wall, read_s
 
 
 def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, float]:
@@ -384,7 +388,8 @@ def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, 
 
 
 def replay_in_child(ops: list, command_args: list[str], subscribed: bool = False) -> dict[str, float]:
-    return {"wall_s": run_replay(ops, command_args, subscribed), "rss_mb": peak_rss_mb()}
+    wall_s, read_s = run_replay(ops, command_args, subscribed)
+    return {"wall_s": wall_s, "read_s": read_s, "rss_mb": peak_rss_mb()}
 
 
 MODES = [
@@ -406,8 +411,9 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
     print("   Python per decision: wall time outside SUMO's step per agent and control step. x replay: wall time over")
     print("   bare SUMO replaying the same run's steps and signal changes (no subscriptions, no outputs): the true limit.")
     print("   read floor: that replay reading the env's one vehicle subscription after each step, over the bare replay;")
-    print("   what any env reading every vehicle once per control step pays before its own Python.")
-    print(f"{'network':<38}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'read floor':>11}{'peak RSS':>10}  target")
+    print("   what any env reading every vehicle once per control step pays before its own Python, and (us) the Python")
+    print("   of taking the subscription's results alone, per decision: no such env spends less per decision.")
+    print(f"{'network':<38}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'read floor':>15}{'peak RSS':>10}  target")
     with tempfile.TemporaryDirectory() as work:
         for name, network in networks.items():
             folder = Path(work) / name.split()[0]
@@ -421,7 +427,8 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     replay = in_child(replay_in_child, *r["replay"])
                     subscribed = in_child(replay_in_child, *r["replay"], True)
                     x = r["wall_s"] / replay["wall_s"]
-                    ratio, floor = f"{x:.2f}", f"{subscribed['wall_s'] / replay['wall_s']:.2f}"
+                    read_us = 1e6 * subscribed["read_s"] / (r["control_steps"] * r["agents"])
+                    ratio, floor = f"{x:.2f}", f"{subscribed['wall_s'] / replay['wall_s']:.2f}, {read_us:.0f} us"
                     verdicts += [f"<= {REPLAY_LIMIT:g}x {'met' if x <= REPLAY_LIMIT else 'MISSED'}"]
                     verdicts += [f"< {PYTHON_US_PER_DECISION:g} us {'met' if per_decision_us < PYTHON_US_PER_DECISION else 'MISSED'}"]
                 if mode == "random":
@@ -433,7 +440,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
                 python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"
                 print(
-                    f"{name if row == 0 else '':<38}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{python:>12}{ratio:>9}{floor:>11}"
+                    f"{name if row == 0 else '':<38}{label:<34}{seconds / r['wall_s']:>12.0f}{share:>12.1f} %{python:>12}{ratio:>9}{floor:>15}"
                     f"{r['rss_mb']:>7.0f} MB  {'; '.join(verdicts)}",
                     flush=True,
                 )
