@@ -1,6 +1,6 @@
 """Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy.
 
-(One script of about 630 lines on purpose: each section's measurements sit beside the table it prints, and each
+(One script of about 700 lines on purpose: each section's measurements sit beside the table it prints, and each
 measurement is a module-level function so a spawned process can run it.)
 
     python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
