@@ -292,8 +292,12 @@ def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, fl
 
     os.environ["SUMO_HOME"] = sumo.SUMO_HOME
     os.environ["LIBSUMO_AS_TRACI"] = "1"  # traci is then libsumo's functions (imported before libsumo itself)
-    import traci
-    from sumo_rl import SumoEnvironment
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):  # traci announces the switch to libsumo
+        import traci
+        from sumo_rl import SumoEnvironment
 
     extra = " ".join(network["sumo_args"]) or None
     env = SumoEnvironment(
