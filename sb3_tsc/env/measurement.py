@@ -102,8 +102,7 @@ class NetworkProbe:
         api = self.api
         n = len(self.lanes)
         ids: list[list[str]] = [[] for _ in range(n)]
-        seen: list[int] = []  # a sensed lane's index once per vehicle in its zone
-        halted: list[int] = []  # the same, for the vehicles halting
+        halted: list[int] = []  # a sensed lane's index once per halting vehicle in its zone
         zones_get = self.zones_of_lane.get
         values = vehicles.values()
         acc = dict(zip(vehicles, map(_wait_of, values)))
@@ -115,14 +114,13 @@ class NetworkProbe:
             halts = d[_SPEED] < HALTING_SPEED_MPS
             for k, start in zones:
                 if position >= start:
-                    seen.append(k)
                     ids[k].append(v)
                     if halts:
                         halted.append(k)
         stat = api.simulation.getParameter
         return Snapshot(
             time_s=api.simulation.getTime(),
-            lane_count=np.bincount(seen, minlength=n).astype(np.float64),
+            lane_count=np.fromiter(map(len, ids), np.float64, n),
             lane_halting=np.bincount(halted, minlength=n).astype(np.float64),
             lane_ids=ids,
             accumulated_wait_s=acc,
