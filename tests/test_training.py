@@ -87,10 +87,14 @@ def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_conf
 
 # A 2-episode S2R2L training as the code wrote it before its runner was reorganised (SUMO 1.28.0,
 # torch 2.13.0 CPU), with the settings of that time (gradients clipped at 10, dropout after the
-# first layer, a transition every control step): training is deterministic, so the same settings
-# must give the same bytes.
+# first layer, a transition every control step). The episode rows are exact: SUMO is deterministic
+# and the learners' greedy choices do not move with rounding. The weights are compared to a
+# tolerance: their last bits depend on the CPU's kernels (measured: 2.4e-7 of a tensor's norm
+# between torch's AVX2 and default kernels), while a 0.1 % change of the learning rate moves them
+# by 1e-4 of the norm. The fingerprints were recorded with ``weight_fingerprints`` below.
 PINNED_VERSIONS = {"eclipse-sumo": "1.28.0", "torch": "2.13.0"}
-PINNED_WEIGHTS_SHA256 = "044337947b6622111ab1da9e6b302bcc1a1f3ef2f79064810e79d637566fa4de"
+PINNED_FINGERPRINTS = Path(__file__).resolve().parent / "data" / "pinned_training_fingerprints.json"
+FINGERPRINT_TOLERANCE = 1e-5  # of each tensor's norm
 PINNED_ROWS = [
     {"episode": "0", "sumo_seed": "1639907278", "mean_avg_delay_s": "60.34705992822791", "mean_queue_veh": "248.4",
      "mean_fuel_ml_s": "630.3185280434723", "throughput_veh_h": "6526.285714285714", "arrived": "1269", "dropped": "1936",
@@ -101,25 +105,47 @@ PINNED_ROWS = [
 ]  # fmt: skip
 
 
-def weights_sha256(run: Path) -> str:
-    """SHA-256 over every learner's parameters (agents and tensors in order)."""
-    import hashlib
+def weight_fingerprints(run: Path) -> dict[str, list[float]]:
+    """Per learner tensor: its norm, its sum and three fixed random-sign projections (float64).
+
+    A change of the weights by a fraction f of a tensor's norm moves the projections by about f
+    of that norm, whichever elements change.
+    """
     import io
     import zipfile
+    import zlib
 
+    import numpy as np
     import torch
 
-    digest = hashlib.sha256()
+    prints: dict[str, list[float]] = {}
     checkpoint = run / "checkpoints" / (run / "checkpoints" / "LATEST").read_text().strip()
     for path in sorted((checkpoint / "learners").glob("*.zip")):
         state = torch.load(io.BytesIO(zipfile.ZipFile(path).read("policy.pth")), weights_only=True)
         for key, tensor in state.items():
-            digest.update(key.encode())
-            digest.update(tensor.numpy().tobytes())
-    return digest.hexdigest()
+            w = tensor.double().numpy().ravel()
+            signs = np.random.default_rng(zlib.crc32(key.encode())).choice([-1.0, 1.0], size=(3, w.size))
+            prints[f"{path.stem}/{key}"] = [float(np.linalg.norm(w)), float(w.sum()), *(float(v) for v in signs @ w)]
+    return prints
 
 
-def test_training_gives_the_pinned_bytes(tmp_path, quick_config):
+def fingerprint_mismatches(got: dict[str, list[float]], pinned: dict[str, list[float]], tolerance: float) -> list[str]:
+    """The tensors whose fingerprints differ from the pinned ones by more than ``tolerance`` of their norm."""
+    if got.keys() != pinned.keys():
+        return [f"tensors differ: {sorted(got.keys() ^ pinned.keys())[:4]}"]
+    return [key for key, ref in pinned.items() if max(abs(a - b) for a, b in zip(got[key], ref)) > tolerance * ref[0] + 1e-12]
+
+
+def test_fingerprints_tell_a_real_change_from_rounding():
+    pinned = {"a/w": [2.0, 1.0, 0.5, -0.25, 1.5], "a/b": [1.0, -1.0, 0.0, 0.0, 1.0]}
+    rounding = {"a/w": [2.0 + 4e-7, 1.0 - 4e-7, 0.5, -0.25, 1.5], "a/b": [1.0, -1.0, 0.0, 1e-6, 1.0]}
+    assert fingerprint_mismatches(rounding, pinned, FINGERPRINT_TOLERANCE) == []
+    changed = {**rounding, "a/w": [2.0, 1.0, 0.5 + 4e-4, -0.25, 1.5]}  # 2e-4 of the norm
+    assert fingerprint_mismatches(changed, pinned, FINGERPRINT_TOLERANCE) == ["a/w"]
+    assert fingerprint_mismatches({"a/w": pinned["a/w"]}, pinned, FINGERPRINT_TOLERANCE) == ["tensors differ: ['a/b']"]
+
+
+def test_training_gives_the_pinned_rows_and_weights(tmp_path, quick_config):
     from importlib.metadata import version
 
     installed = {"eclipse-sumo": version("eclipse-sumo"), "torch": version("torch").split("+")[0]}
@@ -135,7 +161,8 @@ def test_training_gives_the_pinned_bytes(tmp_path, quick_config):
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr
     assert [{k: r[k] for k in PINNED_ROWS[0]} for r in episodes_csv(run)] == PINNED_ROWS
-    assert weights_sha256(run) == PINNED_WEIGHTS_SHA256
+    pinned = json.loads(PINNED_FINGERPRINTS.read_text())
+    assert fingerprint_mismatches(weight_fingerprints(run), pinned, FINGERPRINT_TOLERANCE) == []
 
 
 def _strip(rows):
