@@ -35,7 +35,7 @@ from pettingzoo import ParallelEnv
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
 from sb3_tsc.env.sensing import fit_detectors
-from sb3_tsc.env.signals import StageTimer
+from sb3_tsc.env.signals import StageTimer, check_whole_steps
 from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
 from sb3_tsc.env.stage_program import stage_program, write_stage_programs
@@ -234,6 +234,7 @@ class TrafficSignalEnv(ParallelEnv):
         self._episode_seed = int(self._rng.integers(0, 2**31 - 1))
         api = self.sim.start(self.sumo_command_args(self._episode_seed, self._episode_inputs(self._episode_seed)))
         self.begin_s = float(api.simulation.getTime())
+        check_whole_steps(self.config.timing, float(api.simulation.getDeltaT()), self.clearance_s)
         self.probe.attach(api)
         self.timers = {a: StageTimer(s.n_stages, self.config.timing) for a, s in self.lights.items()}
         for a in self.lights:

@@ -139,3 +139,35 @@ def transition_states(from_state: str, to_state: str) -> tuple[str, str]:
         yellow.append(a if both else ("y" if a in GREEN else "r"))
         red.append(a if both else "r")
     return "".join(yellow), "".join(red)
+
+
+def check_whole_steps(timing: SignalTiming, step_length_s: float, clearances: dict[str, tuple[float, float]]) -> None:
+    """Refuse timings SUMO cannot run as given.
+
+    SUMO advances in whole simulation steps of ``step_length_s``: a control step, yellow or
+    all-red that is not a whole number of them would silently run at another length.
+
+    Parameters
+    ----------
+    timing:
+        The shared timing rules.
+    step_length_s:
+        SUMO's simulation step (its ``step-length``; 1 s by default).
+    clearances:
+        Each light's ``(yellow_s, all_red_s)``.
+    """
+
+    def whole(value: float, least: int) -> bool:
+        steps = value / step_length_s
+        return abs(steps - round(steps)) <= 1e-6 and round(steps) >= least
+
+    fix = f"a multiple of SUMO's {step_length_s:g} s step (or a SUMO step-length that divides it)"
+    if not whole(timing.control_step_s, 1):
+        raise ConfigError(f"control_step_s={timing.control_step_s:g} (--control-step-s) is not a whole number of SUMO's {step_length_s:g} s steps; give {fix}")
+    for light, (yellow_s, all_red_s) in clearances.items():
+        for name, value in (("yellow", yellow_s), ("all-red", all_red_s)):
+            if not whole(value, 0):
+                raise ConfigError(
+                    f"traffic light '{light}' has {value:g} s {name}, not a whole number of SUMO's {step_length_s:g} s steps; "
+                    f"give --{name}-s {fix}"
+                )
