@@ -75,8 +75,9 @@ def test_folders_of_another_kind_or_finished_are_refused(tmp_path, finished_trai
     other = tmp_path / "other-training"
     shutil.copytree(finished_training, other)
     before = snapshot(other)
-    with pytest.raises(OutputError, match="already holds a finished training run; choose another --out or pass --overwrite"):
-        evaluate(evaluation_config(), other, progress=False, factory=FAKE)
+    for overwrite in (False, True):  # a training is never replaced, --overwrite or not
+        with pytest.raises(OutputError, match="holds a training run; trainings are never replaced: choose another --out"):
+            evaluate(evaluation_config(), other, progress=False, factory=FAKE, overwrite=overwrite)
     assert snapshot(other) == before
     done = tmp_path / "evaluation"
     evaluate(evaluation_config(), done, progress=False, factory=FAKE)

@@ -19,7 +19,7 @@ from fake_env import AGENTS, FakeSignalEnv, target_action
 
 from sb3_tsc.learners import make_learner
 from sb3_tsc.runner import EnvFactory, TrainConfig, checkpoint_config, evaluate, train
-from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners
+from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners, load_runner_state
 from sb3_tsc.runner.monitor import SUMMARY_KEY, episode_seed
 
 FAKE = EnvFactory(env_class=FakeSignalEnv, warmup_controller=None)
@@ -169,8 +169,7 @@ def test_shared_mode_logs_and_checkpoints_between_episodes(tmp_path):
         shared = pickle.load(f)
     # the checkpoint holds every transition of both episodes, the last one included
     assert [b.size() for b in shared.buffers] == [2 * STEPS] * 3
-    with (ckpt / "runner_state.pkl").open("rb") as f:
-        assert pickle.load(f)["global_step"] == 40
+    assert load_runner_state(ckpt)["global_step"] == 40
 
 
 def test_evaluation_of_a_checkpoint_on_the_fake_env(tmp_path):
@@ -279,13 +278,13 @@ def test_damaged_checkpoints_are_one_line_errors(tmp_path):
 
     good = tmp_path / "good"
     train(config(episodes=1), good, progress=False, echo=False, factory=FAKE)
-    for damage, message in (("runner_state.pkl", "runner_state.pkl' cannot be read"), ("learners/a.zip", "learner file")):
+    for damage, message in (("runner_state.json", "runner_state.json' cannot be read"), ("runner_state.npz", "runner_state.json' cannot be read"), ("learners/a.zip", "learner file")):
         run = tmp_path / damage.replace("/", "-")
         shutil.copytree(good, run)
         target = latest_checkpoint(run) / damage
         target.write_bytes(target.read_bytes()[: len(target.read_bytes()) // 3])  # truncated, as by a full disk
         with pytest.raises(CheckpointError, match=message) as caught:
-            if damage == "runner_state.pkl":
+            if damage.startswith("runner_state"):
                 train(None, run, resume=True, episodes=2, progress=False, echo=False, factory=FAKE)
             else:
                 evaluate(checkpoint_config(run, env={"episode_s": 350.0}), tmp_path / f"eval-{run.name}", progress=False, factory=FAKE)

@@ -5,14 +5,24 @@ the runner's state (episodes done, control steps, random states, config, and ``a
 A checkpoint is written into a hidden temporary folder and renamed into place; only then does
 ``checkpoints/LATEST`` (itself replaced atomically) point to it. A crash at any moment leaves the
 previous checkpoint intact and readable.
+
+The runner state is plain data (``runner_state.json`` and ``runner_state.npz``, see
+:mod:`sb3_tsc.runner.state_codec`): reading it runs no code. Evaluating a checkpoint
+(:func:`load_weights`) reads only the learners' weights. Resuming (:func:`load_learners`) loads
+SB3's zips and replay buffers, which unpickle: resume only runs you trust. Checkpoints written
+before (``runner_state.pkl``) are converted once with ``python -m sb3_tsc.runner.checkpoint
+convert DIR``, the only place that still unpickles a runner state.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import random
+import re
 import shutil
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -21,11 +31,17 @@ import numpy as np
 import torch as th
 
 from sb3_tsc.errors import CheckpointError, ConfigError
-from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv
+from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv, make_ppo
+from sb3_tsc.learners.policies import thesis_policy_kwargs
 from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.runner import state_codec
+from sb3_tsc.runner.config import SHARED, TrainConfig
 
 ALGORITHM_KEY = "algorithm"
 """Runner-state key naming the learners' algorithm (absent in the checkpoints of DQN runs)."""
+STATE_FILE, ARRAYS_FILE, LEGACY_FILE = "runner_state.json", "runner_state.npz", "runner_state.pkl"
+CONVERT = "python -m sb3_tsc.runner.checkpoint convert"
+_NAME = re.compile(r"episode-\d{4,}")
 
 
 def random_states() -> dict[str, Any]:
@@ -33,9 +49,21 @@ def random_states() -> dict[str, Any]:
 
 
 def restore_random_states(states: dict[str, Any]) -> None:
-    np.random.set_state(states["numpy"])
-    th.set_rng_state(states["torch"])
-    random.setstate(states["python"])
+    try:
+        np.random.set_state(states["numpy"])
+        th.set_rng_state(states["torch"])
+        random.setstate(states["python"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise CheckpointError(f"the random states of the checkpoint cannot be restored ({type(exc).__name__}: {exc}); resume from an earlier checkpoint or train again") from None
+
+
+def write_state(folder: Path, state: dict[str, Any]) -> None:
+    """Write a runner state into a checkpoint folder (the JSON last: its presence marks it whole)."""
+    text, arrays = state_codec.dump(state)
+    tmp = Path(folder) / (ARRAYS_FILE + ".tmp")
+    tmp.write_bytes(arrays)
+    os.replace(tmp, Path(folder) / ARRAYS_FILE)
+    atomic_write_text(Path(folder) / STATE_FILE, text)
 
 
 def save_checkpoint(
@@ -61,8 +89,7 @@ def save_checkpoint(
     # SB3 reseeds a loaded model's action space from its seed; keep where exploration had got to.
     # A runner that saves after the moment to resume from passes that moment's states in runner_state.
     space_states = {agent: model.action_space.np_random.bit_generator.state for agent, model in learners.items()}
-    with (tmp / "runner_state.pkl").open("wb") as f:
-        pickle.dump({"random": random_states(), "action_space_rng": space_states, **runner_state, "episodes_done": episodes_done}, f)
+    write_state(tmp, {"random": random_states(), "action_space_rng": space_states, **runner_state, "episodes_done": episodes_done})
     final = root / name
     if final.exists():
         shutil.rmtree(final)
@@ -74,19 +101,42 @@ def save_checkpoint(
     return final
 
 
+def _whole(folder: Path) -> bool:
+    """True for a checkpoint folder with its runner state; a legacy one is refused with the way to convert it."""
+    if (folder / STATE_FILE).is_file():
+        return True
+    if (folder / LEGACY_FILE).is_file():
+        raise CheckpointError(f"'{folder}' is a checkpoint of the old format ({LEGACY_FILE}, which would be unpickled); if you trust it, convert it once with: {CONVERT} {folder}")
+    return False
+
+
 def latest_checkpoint(run_dir: Path) -> Path | None:
-    """The newest complete checkpoint of a run, or None."""
-    pointer = Path(run_dir) / "checkpoints" / "LATEST"
-    if not pointer.is_file():
-        return None
-    folder = pointer.parent / pointer.read_text().strip()
-    return folder if (folder / "runner_state.pkl").is_file() else None
+    """The newest complete checkpoint of a run, or None when it has none at all.
+
+    ``LATEST`` names it; without ``LATEST`` (a crash before the first was written) the newest
+    complete ``episode-NNNN`` folder counts.
+    """
+    root = Path(run_dir) / "checkpoints"
+    pointer = root / "LATEST"
+    if pointer.is_file():
+        name = pointer.read_bytes().decode("ascii", "replace").strip()  # junk bytes cannot match a name
+        if not _NAME.fullmatch(name):
+            raise CheckpointError(f"'{pointer}' does not name a checkpoint; write the name of the newest folder beside it (e.g. episode-0003) into it, or train into another --out")
+        if _whole(root / name):
+            return root / name
+    folders = sorted(p for p in root.glob("episode-*") if p.is_dir() and _NAME.fullmatch(p.name)) if root.is_dir() else []
+    for folder in reversed(folders):
+        if _whole(folder):
+            return folder
+    if pointer.is_file():
+        raise CheckpointError(f"'{pointer}' names '{name}', which is missing or incomplete, and no other checkpoint is whole; train into another --out")
+    return None
 
 
 def resolve_checkpoint(path: str | Path) -> Path:
     """Accept a run folder, its ``checkpoints/`` folder or one checkpoint folder."""
     path = Path(path)
-    if (path / "runner_state.pkl").is_file():
+    if path.is_dir() and _NAME.fullmatch(path.name) and _whole(path):
         return path
     for candidate in (path, path.parent):
         found = latest_checkpoint(candidate)
@@ -100,20 +150,41 @@ _UNREADABLE = (pickle.UnpicklingError, EOFError, AttributeError, ImportError, In
 
 
 def load_runner_state(checkpoint: Path) -> dict[str, Any]:
-    path = Path(checkpoint) / "runner_state.pkl"
+    """The runner state of a checkpoint folder (plain data: nothing in it can run code)."""
+    path = Path(checkpoint) / STATE_FILE
+    if not path.is_file():
+        _whole(Path(checkpoint))  # a legacy checkpoint: say how to convert it
     try:
-        with path.open("rb") as f:
-            state = pickle.load(f)
-    except _UNREADABLE as exc:
-        raise CheckpointError(f"'{path}' cannot be read ({type(exc).__name__}: {exc}); resume from an earlier checkpoints/episode-NNNN or train again") from None
-    if not isinstance(state, dict) or "config" not in state:
-        raise CheckpointError(f"'{path}' is not a runner state of sb3-tsc; give a checkpoint folder written by train")
+        state = state_codec.load(path.read_text(encoding="utf-8"), (Path(checkpoint) / ARRAYS_FILE).read_bytes())
+    except (ValueError, KeyError, TypeError, EOFError, RuntimeError, AssertionError, zipfile.BadZipFile, OSError) as exc:
+        raise CheckpointError(f"'{path}' cannot be read ({type(exc).__name__}: {' '.join(str(exc).split())[:200]}); resume from an earlier checkpoints/episode-NNNN or train again") from None
+    done = state.get("episodes_done") if isinstance(state, dict) else None
+    if not isinstance(state, dict) or not isinstance(state.get("config"), dict) or not isinstance(done, int) or isinstance(done, bool) or done < 0:
+        raise CheckpointError(f"'{path}' is not a runner state of sb3-tsc (it needs a config table and episodes_done); give a checkpoint folder written by train")
     return state
 
 
+def saved_config(state: dict[str, Any], checkpoint: Path) -> TrainConfig:
+    """The training configuration a runner state holds (one-line errors for a damaged one)."""
+    try:
+        return TrainConfig.from_dict(state["config"])
+    except ConfigError as exc:
+        raise CheckpointError(f"the configuration saved in '{checkpoint}' is invalid ({exc}); give a checkpoint written by train") from None
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise CheckpointError(f"the configuration saved in '{checkpoint}' cannot be read ({type(exc).__name__}: {exc}); give a checkpoint written by train") from None
+
+
+def _learner_file(checkpoint: Path, name: str) -> Path:
+    path = Path(checkpoint) / "learners" / f"{name}.zip"
+    if not path.is_file():
+        raise ConfigError(f"checkpoint '{checkpoint}' has no learner '{name}'; it belongs to another scenario or mode")
+    return path
+
+
 def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buffers: bool = True) -> dict[str, Any]:
-    """Load every learner of a checkpoint (DQN or PPO, as its runner state says); ``spaces`` maps
-    its name to (observation, action) space."""
+    """Load every learner of a checkpoint (DQN or PPO, as its runner state says) with SB3's
+    ``load`` (it unpickles: for resuming runs you trust); ``spaces`` maps its name to
+    (observation, action) space."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
 
@@ -122,9 +193,7 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
     model_class = PPO if state.get(ALGORITHM_KEY, "dqn") == "ppo" else PrioritizedDQN
     learners = {}
     for name, (obs_space, act_space) in spaces.items():
-        path = Path(checkpoint) / "learners" / f"{name}.zip"
-        if not path.is_file():
-            raise ConfigError(f"checkpoint '{checkpoint}' has no learner '{name}'; it belongs to another scenario or mode")
+        path = _learner_file(checkpoint, name)
         try:
             model = model_class.load(path, env=SpacesOnlyEnv(obs_space, act_space), device="cpu")
         except ValueError as exc:  # SB3 refuses spaces that differ from the saved ones
@@ -147,5 +216,82 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
     return learners
 
 
+def _described_network(path: Path) -> dict[str, Any]:
+    """The network settings a learner's zip describes in plain JSON (SB3 writes each entry of
+    ``policy_kwargs`` readably beside its pickled copy, which is never read here)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            described = json.loads(archive.read("data")).get("policy_kwargs", {})
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, AttributeError):
+        return {}  # set_parameters reports the damage
+    keys = ("features_extractor_kwargs", "net_arch")
+    return {k: described[k] for k in keys if isinstance(described, dict) and isinstance(described.get(k), (dict, list))}
+
+
+def _fresh_learner(name: str, index: int, spaces: tuple[Any, Any], config: TrainConfig, path: Path) -> Any:
+    """A learner as its training built it (same seed, so the same draws from the global generators)."""
+    if config.algorithm == "ppo":
+        return make_ppo(*spaces, config.ppo, config.learner_seed(index))
+    lc = config.learner
+    # the zip's own description of the network: learners saved before a setting existed keep their layout
+    policy = {**thesis_policy_kwargs(lc.first_layer, lc.hidden, lc.dropout, lc.optimizer, lc.optimizer_kwargs, lc.dropout_at), **_described_network(path)}
+    seed = None if name == SHARED else config.learner_seed(index)  # the shared learner is seeded by the runner (see shared_model)
+    return PrioritizedDQN("MlpPolicy", SpacesOnlyEnv(*spaces), learner=lc, seed=seed, beta_anneal_steps=config.planned_learning_steps, policy_kwargs=policy)
+
+
+def load_weights(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], config: TrainConfig) -> dict[str, Any]:
+    """The learners of a checkpoint for evaluation: built afresh from ``config`` (as training built
+    them, in ``spaces``' order), only their weights read from the zips (SB3's ``set_parameters``:
+    tensors loaded with ``weights_only``, nothing unpickled)."""
+    from stable_baselines3.common.logger import Logger
+
+    learners = {}
+    for k, (name, agent_spaces) in enumerate(spaces.items()):
+        path = _learner_file(checkpoint, name)
+        model = _fresh_learner(name, k, agent_spaces, config, path)
+        try:
+            model.set_parameters(str(path), exact_match=True, device="cpu")
+        except (RuntimeError, ValueError, KeyError, pickle.UnpicklingError, EOFError, zipfile.BadZipFile, OSError) as exc:
+            text = " ".join(str(exc).split())[:300]
+            if "size mismatch" in text or "Missing key" in text or "Unexpected key" in text:
+                raise CheckpointError(f"learner '{name}' of checkpoint '{checkpoint}' does not fit this scenario ({text}); use the scenario it was trained on") from None
+            raise CheckpointError(f"learner file '{path}' cannot be read ({type(exc).__name__}: {text}); use an earlier checkpoint or train again") from None
+        model.set_logger(Logger(folder=None, output_formats=[]))
+        model.policy.set_training_mode(False)
+        learners[name] = model
+    return learners
+
+
 def folder_size_bytes(folder: Path) -> int:
     return sum(p.stat().st_size for p in Path(folder).rglob("*") if p.is_file())
+
+
+def convert(folder: str | Path) -> list[Path]:
+    """Rewrite every ``runner_state.pkl`` under ``folder`` in the plain-data format; return the
+    checkpoint folders converted.
+
+    Migration of checkpoints written before the runner state was plain data. This unpickles each
+    file (which can run code): convert only checkpoints you trust.
+    """
+    done = []
+    for legacy in sorted(Path(folder).rglob(LEGACY_FILE)):
+        with legacy.open("rb") as f:
+            state = pickle.load(f)  # trusted by whoever converts it
+        write_state(legacy.parent, state)
+        legacy.unlink()
+        done.append(legacy.parent)
+    return done
+
+
+def main(argv: list[str]) -> int:
+    """``convert DIR``: the migration of :func:`convert` from the command line."""
+    if len(argv) != 2 or argv[0] != "convert" or not Path(argv[1]).is_dir():
+        print(f"usage: {CONVERT} DIR  (DIR: a folder of checkpoints you trust; their runner_state.pkl files are rewritten)", file=sys.stderr)
+        return 2
+    converted = convert(argv[1])
+    print("".join(f"converted: {path}\n" for path in converted) + f"{len(converted)} checkpoint(s) converted")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

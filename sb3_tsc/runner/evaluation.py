@@ -116,10 +116,10 @@ def checkpoint_config(
     ``checkpoint`` is a training run folder (its latest checkpoint is used) or a checkpoint
     folder; the other arguments are those of :meth:`EvalConfig.for_checkpoint`.
     """
-    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
+    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint, saved_config
 
     ckpt = resolve_checkpoint(checkpoint)
-    train = TrainConfig.from_dict(load_runner_state(ckpt)["config"])
+    train = saved_config(load_runner_state(ckpt), ckpt)
     return EvalConfig.for_checkpoint(ckpt, train, demand, scenario, env, label, record_activations)
 
 
@@ -166,11 +166,11 @@ def _evaluate_learners(config: EvalConfig, out_dir: str | Path, progress: bool, 
     (PPO agents: as ``ppo.evaluation_actions`` says, by default drawn from their policies with a
     generator seeded by the episode's seed)."""
     # torch and SB3 only when learners are evaluated
-    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint
+    from sb3_tsc.runner.checkpoint import load_runner_state, resolve_checkpoint, saved_config
 
     ckpt = resolve_checkpoint(config.checkpoint)
     state = load_runner_state(ckpt)
-    train_cfg = TrainConfig.from_dict(state["config"])
+    train_cfg = saved_config(state, ckpt)
     scenario = config.scenario.build()  # files are checked before anything is written
     if Path(out_dir).resolve() in (ckpt.resolve(), *ckpt.resolve().parents):
         raise OutputError(f"the checkpoint '{ckpt}' lies inside --out '{out_dir}'; write the evaluation into another folder")
@@ -183,7 +183,7 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     import numpy as np
 
     from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
-    from sb3_tsc.runner.checkpoint import load_learners
+    from sb3_tsc.runner.checkpoint import load_weights
 
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
     agents = list(env.unwrapped.possible_agents)
@@ -191,19 +191,24 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     if train_cfg.learners != SHARED and saved != sorted(agents):
         env.close()
         extra, missing = sorted(set(saved) - set(agents)), sorted(set(agents) - set(saved))
+        if not extra:  # the same lights, but files are gone
+            raise ConfigError(
+                f"checkpoint '{ckpt}' lacks the learner file(s) {', '.join(f'learners/{a}.zip' for a in missing[:5])}; "
+                "it is incomplete: evaluate another checkpoint of the run, or train again"
+            )
         raise ConfigError(
             f"checkpoint '{ckpt}' has learners for other traffic lights than this scenario (only in the checkpoint: {extra[:5]}, "
             f"only in the scenario: {missing[:5]}); evaluate it on the scenario it was trained on"
         )
     if train_cfg.learners == SHARED:
-        model = load_learners(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, load_buffers=False)[SHARED]
+        model = load_weights(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, train_cfg)[SHARED]
         nets = {a: model for a in agents}
         greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else SharedGreedy(model, agents).act
     else:
         if config.record_activations and train_cfg.algorithm == "ppo":
             env.close()
             raise ConfigError("record_activations reads the DQN learners' first layer; evaluate a PPO checkpoint without it")
-        nets = load_learners(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, load_buffers=False)
+        nets = load_weights(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, train_cfg)
         greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else BatchedGreedy(nets).act
 
     recorded: dict[str, list] = {}

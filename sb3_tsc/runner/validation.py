@@ -23,7 +23,7 @@ from typing import Any
 
 from sb3_tsc.env.simulation import libsumo_running
 from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
-from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.metrics import atomic_write_text, json_text
 from sb3_tsc.runner.config import SHARED, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.evaluation import run_episode
@@ -90,12 +90,35 @@ class Validator:
 
     def keep_best(self, checkpoint: Path) -> None:
         """Copy the checkpoint's learners to ``best/`` with ``best.json`` (replaced in one step)."""
-        tmp = self.run_dir / ".best.tmp"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        shutil.copytree(Path(checkpoint) / "learners", tmp / "learners")
-        atomic_write_text(tmp / "best.json", json.dumps(self.best, indent=2) + "\n")
-        final = self.run_dir / "best"
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(tmp, final)
+        copy_best(self.run_dir, checkpoint, self.best)
+
+
+def copy_best(run_dir: Path, checkpoint: Path, best: dict[str, Any] | None) -> None:
+    """Replace ``best/`` in one step by the learners of ``checkpoint`` and ``best.json`` (``best``)."""
+    tmp = Path(run_dir) / ".best.tmp"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    shutil.copytree(Path(checkpoint) / "learners", tmp / "learners")
+    atomic_write_text(tmp / "best.json", json_text(best))
+    final = Path(run_dir) / "best"
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+
+
+def restore_best(run_dir: Path, state: dict[str, Any], checkpoint: Path) -> None:
+    """Make ``best/`` hold the learners that ``state`` (the runner state of ``checkpoint``) names as
+    best. The checkpoint is written before the copy to ``best/``, so after a kill in between the
+    named learners are those of that checkpoint: they are copied then."""
+    best = state.get("best_validation")
+    if not isinstance(best, dict):
+        return
+    try:
+        kept = json.loads((Path(run_dir) / "best" / "best.json").read_text())
+    except (OSError, ValueError):
+        kept = None
+    whole = (Path(run_dir) / "best" / "learners").is_dir()
+    if whole and isinstance(kept, dict) and kept.get("episodes_done") == best.get("episodes_done"):
+        return
+    if best.get("episodes_done") == state.get("episodes_done"):
+        copy_best(run_dir, checkpoint, best)
