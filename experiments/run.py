@@ -23,7 +23,7 @@ from typing import Any
 
 from sb3_tsc.env import EnvConfig, SignalTiming
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.runner.config import DEFAULT_COMPARE_SECONDS, EvalConfig, ScenarioConfig, TrainConfig
+from sb3_tsc.runner.config import DEFAULT_COMPARE_SECONDS, EvalConfig, ScenarioConfig, TrainConfig, load_config
 
 CONFIGS = Path(__file__).resolve().parent / "configs"
 DEFAULT_CONFIG = CONFIGS / "thesis.toml"
@@ -33,7 +33,8 @@ DEFAULT_CONFIG = CONFIGS / "thesis.toml"
 MAIN_JOB = {"episodes": 3, "train_seconds": 2000.0, "eval_seconds": 4000.0}
 # Defaults shown in --help come from the run configurations themselves (argparse defaults are
 # None, so an option not given leaves the configuration's value).
-ENV, TIMING, SCENARIO, EVAL, TRAIN = EnvConfig(), SignalTiming(), ScenarioConfig(), EvalConfig(), TrainConfig()
+ENV, TIMING, SCENARIO, EVAL = EnvConfig(), SignalTiming(), ScenarioConfig(), EvalConfig()
+TRAIN = load_config(DEFAULT_CONFIG)  # train's defaults are the default configuration file's
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,7 +89,7 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
     g.add_argument("--routes", nargs="+", help="route/trip files for --net")
     g.add_argument("--sumocfg", help="a SUMO configuration instead of --net/--routes")
-    g.add_argument("--reality", metavar="TOML", help="a stand-in for the real network: a TOML file of reality settings (drivers, demand, detectors; see docs)")
+    g.add_argument("--reality", metavar="TOML", help="a stand-in for the real network: a TOML file of reality settings (drivers, demand, detectors; see docs/your-own-network.md)")
     t = p.add_argument_group("signals and SUMO")
     t.add_argument("--warmup-s", type=float, help=f"Max Pressure warm-up before control and metrics (default {ENV.warmup_s:g})")
     t.add_argument("--min-green-s", type=float, help=f"(default {TIMING.min_green_s:g})")
@@ -171,11 +172,22 @@ def _settings_file(path: str | None, table: str) -> dict[str, Any] | None:
     return data.get(table, data)
 
 
+def _scenario_horizon(scenario: ScenarioConfig, args: argparse.Namespace) -> float | None:
+    """The episode length your own files give (their .sumocfg's end, else their last departure),
+    said in one line; None when --seconds is given or the files give none."""
+    found = scenario.horizon() if args.seconds is None else None
+    if found is None:
+        return None
+    seconds, source = found
+    print(f"episode: {seconds:g} s, {source} (give --seconds for another length)", flush=True)
+    return seconds
+
+
 def _eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
     """The evaluation the options describe (a rule-based controller on a scenario)."""
     scenario = ScenarioConfig(**_scenario_options(args))
-    horizon = scenario.horizon_s() if args.seconds is None else None
-    if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
+    horizon = _scenario_horizon(scenario, args)
+    if horizon is not None:
         defaults = {**defaults, "episode_s": horizon}
     env = EnvConfig.from_dict({**defaults, **_env_changes(args), **_given(seed=args.seed)})
     cycle = {} if args.cycle_s is None else {"cycle_s": None if args.cycle_s == "program" else args.cycle_s}
@@ -229,8 +241,8 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     options = {k: v for k, v in _scenario_options(args).items() if k not in ("rows", "cols", "demand")}
     scenario = ScenarioConfig(**options) if options else None
     env = _env_changes(args)
-    horizon = scenario.horizon_s() if scenario is not None and args.seconds is None else None
-    if horizon is not None:  # the .sumocfg's own begin..end, unless --seconds says otherwise
+    horizon = _scenario_horizon(scenario, args) if scenario is not None else None
+    if horizon is not None:
         env["episode_s"] = horizon
     return load_config(args.config).with_overrides(
         scenario=scenario,
@@ -250,6 +262,10 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
     )
 
 
+# what --resume may be given beside it (the rest is the run's own)
+_RESUME_OPTIONS = {"resume", "episodes", "no_progress", "out", "func", "command"}
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from sb3_tsc.runner import train
 
@@ -257,13 +273,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         out = Path(args.resume)
         if args.out and Path(args.out) != out:
             raise ConfigError("--resume continues the run in its own folder; drop --out")
-        own = {"scheme": args.scheme, "self_weight": args.self_weight, "learners": args.learners, "sim_workers": args.sim_workers,
-               "validation_every": args.validation_every, "seed": args.seed, "agent_id": args.agent_id or None,
-               "save_replay_buffers": args.save_replay_buffers or None,
-               "config": args.config if args.config != str(DEFAULT_CONFIG) else None}  # fmt: skip
-        stray = sorted({**_scenario_options(args), **_env_changes(args), **_given(**own)})
-        if stray:
-            raise ConfigError(f"--resume continues the run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in stray)}")
+        # every option's dest is its name: name the ones given, as the user typed them
+        given = sorted(k for k, v in vars(args).items() if k not in _RESUME_OPTIONS and v not in (None, False) and not (k == "config" and Path(v).resolve() == DEFAULT_CONFIG.resolve()))
+        if given:
+            raise ConfigError(f"--resume continues the run with its own settings; drop {', '.join('--' + k.replace('_', '-') for k in given)}")
         summaries = train(None, out, resume=True, progress=not args.no_progress, episodes=args.episodes)
     else:
         config = _train_config(args)
@@ -273,7 +286,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.resume and not summaries:
         print("the run had trained all its episodes already; give --episodes N (more than it has) to extend it")
     print(f"evaluate it:  python experiments/run.py evaluate --checkpoint {out}")
-    print(f"watch it:     tensorboard --logdir {out.parent}")
+    print(f"watch it:     tensorboard --logdir {out}")
     return 0
 
 
@@ -281,7 +294,8 @@ def cmd_main(args: argparse.Namespace) -> int:
     """Short S2R2L training, then S2R2L (greedy) and Max Pressure on the test demand."""
     from sb3_tsc.metrics import atomic_write_text
     from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
-    from sb3_tsc.runner import checkpoint_config, evaluate, load_config, train
+    from sb3_tsc.runner import checkpoint_config, evaluate, load_config
+    from sb3_tsc.runner.training import train_or_continue
 
     out = Path(args.out) if args.out else _default_out("main")
     if (out / "comparison.md").exists():
@@ -291,12 +305,15 @@ def cmd_main(args: argparse.Namespace) -> int:
     )
     progress = not args.no_progress
     print(f"training S2R2L: {config.episodes} episodes of {config.env.episode_s:g} simulated s on the train demand", flush=True)
-    train(config, out / "train", progress=progress)
-    print(f"evaluating on the test demand ({MAIN_JOB['eval_seconds']:g} s): S2R2L greedy, then Max Pressure", flush=True)
+    train_or_continue(config, out / "train", progress=progress)  # a rerun after a kill continues the training
     test_episode = {"episode_s": MAIN_JOB["eval_seconds"]}
-    learned = evaluate(checkpoint_config(out / "train", env=test_episode), out / "s2r2l", progress)
+    print(f"evaluating S2R2L (greedy) on one {MAIN_JOB['eval_seconds']:g} s test-demand episode", flush=True)
+    learned = evaluate(checkpoint_config(out / "train", env=test_episode), out / "s2r2l", progress, overwrite=True)  # the job's own folder: a rerun redoes it
+    print(f"  {_summary_line(learned)}", flush=True)
+    print("evaluating Max Pressure on the same episode", flush=True)
     mp_env = EnvConfig.from_dict({**config.env.to_dict(), **test_episode, "seed": config.seed})
-    mp = evaluate(EvalConfig(env=mp_env, scenario=ScenarioConfig(demand="test"), controller="max-pressure"), out / "max-pressure", progress)
+    mp = evaluate(EvalConfig(env=mp_env, scenario=ScenarioConfig(demand="test"), controller="max-pressure"), out / "max-pressure", progress, overwrite=True)
+    print(f"  {_summary_line(mp)}", flush=True)
     summaries = [learned, mp]
     scale = (
         f"Scale: S2R2L trained {config.episodes} episodes x {config.env.episode_s:g} s (train demand), thesis "
@@ -312,18 +329,30 @@ def cmd_main(args: argparse.Namespace) -> int:
     return 0
 
 
+def _summary_line(summary: dict[str, Any]) -> str:
+    """One line of an evaluation's headline figures (a figure no trip gave shows as n/a)."""
+
+    def figure(key: str, digits: int) -> str:
+        value = summary.get(key)
+        return "n/a" if value is None or value != value else f"{value:.{digits}f}"
+
+    return f"delay {figure('mean_avg_delay_s', 1)} s, trip delay {figure('trip_delay_s', 1)} s, throughput {figure('throughput_veh_h', 0)} veh/h"
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from sb3_tsc.reproduce import execute, load_plan, plan_runs, scale_from_plan
     from sb3_tsc.reproduce.backends import check_executor
+    from sb3_tsc.reproduce.executor import check_folders
     from sb3_tsc.reproduce.report import write_reports
 
-    plan = load_plan(args.plan)
+    plan = load_plan(args.plan)  # checked whole: a bad plan stops here, before any run
     if args.net or args.sumocfg:  # every run of the plan on your own files instead of the grid
         ScenarioConfig(**_given(net=args.net, routes=args.routes, sumocfg=args.sumocfg)).build()  # checked before anything runs
-        files = _given(net=args.net and str(Path(args.net).resolve()), sumocfg=args.sumocfg and str(Path(args.sumocfg).resolve()))
-        if args.routes:
-            files["routes"] = [str(Path(r).resolve()) for r in args.routes]
-        plan["scenario"] = files
+        plan = plan.on_files(
+            net=args.net and str(Path(args.net).resolve()),
+            routes=tuple(str(Path(r).resolve()) for r in args.routes or ()),
+            sumocfg=args.sumocfg and str(Path(args.sumocfg).resolve()),
+        )
     elif args.routes:
         raise ConfigError("--routes needs --net; give the network the routes belong to")
     scale = scale_from_plan(plan, args.scale)
@@ -339,8 +368,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         if not args.experiments:
             return 0
     runs = plan_runs(args.experiments, scale, plan)
+    check_folders(runs, out, CONFIGS)  # runs made with other settings are refused before anything is printed or run
     where = "Ray" if args.executor == "ray" else "local"
-    print(f"{len(runs)} runs, {scale.describe()}, {args.workers or 'all'} {where} worker(s), into {out}", flush=True)
+    if args.workers:
+        workers = f"{args.workers} {where} worker{'s' if args.workers != 1 else ''}"
+    else:
+        workers = "one local worker per core" if args.executor == "local" else "a Ray worker per cluster CPU"
+    trains = any(run.kind == "train" for run in runs)
+    print(f"{len(runs)} runs, {scale.describe(training=trains)}, {workers}, into {out}", flush=True)
     idle = _never_learning(runs, out)
     if idle:
         print(f"note: at this scale {idle} of the trainings never start learning (learning_starts not reached): their learners keep "
@@ -381,24 +416,24 @@ def make_parser() -> argparse.ArgumentParser:
     mj.add_argument("--no-progress", action="store_true", help="no progress bars (one line per episode still)")
     mj.set_defaults(func=cmd_main)
 
-    tr = sub.add_parser("train", help="train learners (one per agent, or shared) on the built-in grid")
+    tr = sub.add_parser("train", help="train learners (one per agent, or shared) on the built-in grid or your own network (--net/--sumocfg)")
     tr.add_argument("--config", default=str(DEFAULT_CONFIG), help="TOML configuration (default experiments/configs/thesis.toml)")
-    tr.add_argument("--scheme", help=f"idql, s2rl or s2r2l (default from the config: {TRAIN.scheme})")
-    tr.add_argument("--self-weight", type=float, help=f"S2R2L weight n of the agent's own reward (default {TRAIN.self_weight:g})")
-    tr.add_argument("--learners", help=f"independent or shared (default {TRAIN.learners})")
+    tr.add_argument("--scheme", help=f"idql, s2rl or s2r2l (default from --config; thesis.toml: {TRAIN.scheme})")
+    tr.add_argument("--self-weight", type=float, help=f"S2R2L weight n of the agent's own reward (default from --config; thesis.toml: {TRAIN.self_weight:g})")
+    tr.add_argument("--learners", help=f"independent or shared (default from --config; thesis.toml: {TRAIN.learners})")
     tr.add_argument("--agent-id", action="store_true", help="shared learners: append a one-hot agent id")
-    tr.add_argument("--episodes", type=_positive(int), help=f"training episodes (default from the config: {TRAIN.episodes})")
+    tr.add_argument("--episodes", type=_positive(int), help=f"training episodes (default from --config; thesis.toml: {TRAIN.episodes})")
     tr.add_argument("--save-replay-buffers", action="store_true", help="checkpoint the replay buffers too (large)")
-    tr.add_argument("--sim-workers", type=_positive(int), help=f"simulation processes feeding the learners, K episodes at a time (default {TRAIN.sim_workers})")
+    tr.add_argument("--sim-workers", type=_positive(int), help=f"simulation processes feeding the learners, K episodes at a time (default from --config; thesis.toml: {TRAIN.sim_workers})")
     tr.add_argument(
         "--validation-every",
         type=int,
         metavar="K",
-        help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from the config: {TRAIN.validation_every}, never)",
+        help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from --config; thesis.toml: {TRAIN.validation_every}; 0 never)",
     )
     tr.add_argument("--randomise", metavar="TOML", help="domain randomisation: a TOML file of reality ranges, e.g. tau_s = [0.8, 1.6]; each training episode draws its own")
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
-    _add_episode_args(tr, default_seconds=f"from the config: {TRAIN.env.episode_s:g}", default_demand=f"from the config: {TRAIN.train_demand}", overwrite=False)
+    _add_episode_args(tr, default_seconds=f"from --config; thesis.toml: {TRAIN.env.episode_s:g}", default_demand=f"from --config; thesis.toml: {TRAIN.train_demand}", overwrite=False)
     _add_scenario_args(tr)
     tr.set_defaults(func=cmd_train)
 

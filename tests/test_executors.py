@@ -96,8 +96,10 @@ def test_a_training_made_with_an_edited_config_is_not_taken_for_finished(tmp_pat
 
 def test_the_runs_needing_a_rerun_run_again(tmp_path):
     from sb3_tsc.reproduce.executor import Schedule
+    from sb3_tsc.runner import load_config
 
-    train, test = _finished_training(tmp_path, 1e-3)
+    # the settings tuned.toml gives: an interrupted training made with others is refused (it would resume with them)
+    train, test = _finished_training(tmp_path, load_config(CONFIGS / "tuned.toml").learner.learning_rate)
     (tmp_path / train.key / "run.json").unlink()  # the training is to run again
     schedule = Schedule([train, test], tmp_path, echo=False, configs_dir=CONFIGS)
     assert set(schedule.pending) == {train.key, test.key}

@@ -157,15 +157,17 @@ def test_a_failed_run_is_reported_and_the_others_finish(tmp_path):
 
 def test_calibration_runs_and_the_rule_of_choice_by_hand(tmp_path, plan):
     import json
+    from dataclasses import replace
 
     from sb3_tsc.reproduce.calibration import report_calibration
+    from sb3_tsc.reproduce.sections import CalibrationPlan
 
     quick = scale_from_plan(plan, "quick")
     runs = plan_runs(["calibration"], quick, plan)
     assert len(runs) == 8 and {r.params["seconds"] for r in runs} == {600.0}
     assert {(r.params["reading"], r.params["demand_scale"]) for r in runs} >= {("per_pair", 1.0), ("per_origin", 2.0)}
     assert all(r.kind == "controller" and r.params["controller"] == "max-pressure" and r.params["demand"] == "test" for r in runs)
-    small = {"calibration": {"readings": {"per_pair": [1.0], "per_origin": [2.0]}, "episode_s": {"quick": 600.0}}}
+    small = replace(plan, calibration=CalibrationPlan(readings={"per_pair": [1.0], "per_origin": [2.0]}, episode_s={"quick": 600.0}))
     for key, queue, fuel in (("per_pair/x1", 250.0, 692.0), ("per_origin/x2", 180.0, 400.0)):
         folder = tmp_path / "calibration" / key / "seed0"
         folder.mkdir(parents=True)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from sb3_tsc.reproduce import load_plan, plan_runs, scale_from_plan
+from sb3_tsc.reproduce import Scale, load_plan, plan_runs, scale_from_plan
 from sb3_tsc.reproduce.sim2real import curve_rows, report_sim2real
 from sb3_tsc.runner.sim_to_real import real_evaluation_seed
 
@@ -21,16 +21,16 @@ def plan():
 def test_every_seed_trains_twice_and_compares_like_with_like(plan):
     scale = scale_from_plan(plan, "reduced")
     runs = {r.key: r for r in plan_runs(["sim2real"], scale, plan)}
-    sec = plan["sim2real"]
-    per_seed = 2 + 2 + 2 * len(sec["controllers"]) + len(sec["methods"]) + 1
+    sec = plan.sim2real
+    per_seed = 2 + 2 + 2 * len(sec.controllers) + len(sec.methods) + 1
     assert len(runs) == per_seed * len(scale.seeds)
     base = "sim_to_real/seed1"
     sim_train, dr_train = runs[f"{base}/training/sim"], runs[f"{base}/training/randomised"]
     assert sim_train.params["config"] == "ppo" and "randomise" not in sim_train.params
-    assert dr_train.params["randomise"] == sec["randomise"]
+    assert dr_train.params["randomise"] == sec.randomise
     # the reality's settings reach every "real" run and no simulated one
     real = [r for k, r in runs.items() if k.startswith(f"{base}/real/")]
-    assert real and all(r.params["reality"] == sec["reality"] for r in real)
+    assert real and all(r.params["reality"] == sec.reality for r in real)
     assert all("reality" not in r.params for k, r in runs.items() if "/sim/" in k or "/training/" in k)
     # the controllers' episodes in sim and in real are the learners' real evaluation episode
     e = real_evaluation_seed(1)
@@ -61,7 +61,7 @@ def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
     # t(0.975, 1) * sd / sqrt(2) = 12.706 * 7.071 / 1.414
     assert rows[("importance", "1")]["mean_avg_delay_s_ci95"] == pytest.approx(12.7062 * 7.0711 / 1.4142, rel=1e-3)
     assert rows[("max-pressure (real)", "-")]["throughput_veh_h"] == pytest.approx(5050.0) and rows[("max-pressure (real)", "-")]["seeds"] == 2
-    plan = {**plan, "sim2real": {**plan["sim2real"], "methods": ["importance"], "controllers": ["max-pressure"]}}
+    plan = replace(plan, sim2real=replace(plan.sim2real, methods=["importance"], controllers=["max-pressure"]))
     for seed, delay in ((0, 80.0), (1, 90.0)):  # the scheme comparison's Max Pressure on the same test episodes
         (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}").mkdir(parents=True)
         (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}" / "summary.json").write_text(json.dumps(point(delay, 200.0, 5000.0, None)))
@@ -83,14 +83,14 @@ def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
     configs.mkdir()
     text = (PLAN.parent / "ppo.toml").read_text().replace("n_steps = 256", "n_steps = 8").replace("batch_size = 64", "batch_size = 4")
     (configs / "ppo.toml").write_text(text.replace("validation_every = 5", "validation_every = 0"))
-    tiny = {
-        **plan,
-        "scales": {"tiny": {"train_episode_s": 400.0, "train_episodes": 1, "eval_episode_s": 400.0, "seeds": [0]}},
-        "sim2real": {
-            **plan["sim2real"], "train_episodes": 1, "real_episode_s": 400.0, "real_episodes": 1, "sim_episodes": 1,
-            "methods": ["importance"], "controllers": ["max-pressure"], "fine_tune": {"epochs": 1, "critic_epochs": 2},
-        },
-    }  # fmt: skip
+    tiny = replace(
+        plan,
+        scales={**plan.scales, "tiny": Scale("tiny", 400.0, 1, 400.0, (0,))},
+        sim2real=replace(
+            plan.sim2real, train_episodes=1, real_episode_s=400.0, real_episodes=1, sim_episodes=1,
+            methods=["importance"], controllers=["max-pressure"], fine_tune={"epochs": 1, "critic_epochs": 2},
+        ),
+    )  # fmt: skip
     scale = scale_from_plan(tiny, "tiny")
     runs = plan_runs(["sim2real"], scale, tiny)
     status = execute(runs, tmp_path / "results", configs, workers=2, echo=False)
@@ -101,6 +101,6 @@ def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
     routes = next((tmp_path / "results" / "sim_to_real" / "seed0" / "real" / "max-pressure").rglob("*.rou.xml")).read_text()
     assert 'vTypeDistribution id="car"' in routes and "tau=" in routes
     trained = json.loads((tmp_path / "results" / "sim_to_real" / "seed0" / "training" / "randomised" / "config.json").read_text())
-    assert trained["train"]["scenario"]["randomise"] == plan["sim2real"]["randomise"]
+    assert trained["train"]["scenario"]["randomise"] == plan.sim2real.randomise
     written = report_sim2real(tmp_path / "results", scale, tiny)
     assert (tmp_path / "results" / "sim_to_real" / "curves.md") in written

@@ -21,17 +21,18 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.metrics import atomic_write_text
-from sb3_tsc.reproduce.runsets import Scale, calibration_episode_s
+from sb3_tsc.reproduce.runsets import Plan, Scale, calibration_episode_s
 from sb3_tsc.reproduce.tables import load_summaries, markdown_table, mean_spread, thesis_table, write_csv
 
 THESIS_MP = {"mean_queue_veh": 171.4, "mean_fuel_ml_s": 403.7, "mean_avg_delay_s": 181.5}
 """The thesis's Max Pressure, network level (Table 6, maximum green 60 s)."""
 
 
-def setting_rows(root: Path, plan: dict[str, Any]) -> list[dict[str, Any]]:
+def setting_rows(root: Path, plan: Plan) -> list[dict[str, Any]]:
     """One row per reading and scale: means over seeds, and the distance to the thesis's MP."""
     rows = []
-    for reading, factors in plan.get("calibration", {}).get("readings", {}).items():
+    readings = plan.calibration.readings if plan.calibration is not None else {}
+    for reading, factors in readings.items():
         for factor in factors:
             folder = Path(root) / "calibration" / reading / f"x{float(factor):g}"
             summaries = load_summaries(sorted(folder.glob("seed*")))
@@ -89,7 +90,7 @@ COLUMNS = [
 ]
 
 
-def report_calibration(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_calibration(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     """``calibration/summary.{md,csv}`` and ``calibration/intersections.csv``."""
     rows = setting_rows(root, plan)
     if not rows:

@@ -12,19 +12,20 @@ from __future__ import annotations
 import json
 import time
 import traceback
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.env import EnvConfig
-from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
+from sb3_tsc.reproduce.run_configs import run_config, run_scenario
 from sb3_tsc.reproduce.runsets import NETWORK_FILES, RunSpec
+from sb3_tsc.reproduce.saved import check_folders, check_settings
 from sb3_tsc.reproduce.sim2real import execute_fine_tune
-from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, load_config, train
+from sb3_tsc.runner import TrainConfig, evaluate, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 from sb3_tsc.scenario.generated import generate_network, random_trips
+
+__all__ = ["FINISHED", "Schedule", "check_folders", "check_settings", "execute", "execute_run", "run_config", "run_scenario", "run_status"]
 
 FINISHED = "finished"
 
@@ -32,77 +33,20 @@ FINISHED = "finished"
 def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str | None:
     """``finished``, ``failed`` or None (not run, or interrupted).
 
-    With ``configs_dir``, a finished training is also checked against what its configuration
-    file gives today, so an edited ``tuned.toml`` is never taken for the finished run.
+    A folder made with other settings than the run has now is refused (see
+    :func:`check_settings`; with ``configs_dir``, trainings are also checked against what their
+    configuration file gives today, so an edited ``tuned.toml`` is never taken for the finished run).
     """
+    check_settings(root, run, configs_dir)
     marker = Path(root) / run.key / "run.json"
     if not marker.is_file():
         return None
     data = json.loads(marker.read_text())
-    if data.get("params") != _jsonable(run.params):
-        raise ConfigError(f"'{marker.parent}' holds a run with other settings; choose another --out or remove it")
     if run.kind == "network" and not all((marker.parent / f).is_file() for f in NETWORK_FILES):
         return None  # generated inputs are not kept in the repository: made again (deterministic)
     if run.params.get("record_activations") and not (marker.parent / "activations.npz").is_file():
         return None  # the activations are not kept in the repository either: evaluated again
-    if data.get("status") == FINISHED and run.kind == "train" and configs_dir is not None:
-        saved = json.loads((marker.parent / "config.json").read_text())["train"]
-        expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
-        changed = sorted(k for k in saved if _differs(saved[k], expected.get(k)))
-        if changed:
-            raise ConfigError(
-                f"'{marker.parent}' was trained with other settings than {run.params['config']}.toml gives now "
-                f"({', '.join(changed)}); remove the folder (its evaluations rerun with it) or choose another --out"
-            )
     return data.get("status")
-
-
-def _differs(saved: Any, expected: Any) -> bool:
-    """True if a saved setting differs from the expected one; keys the saved run does not have
-    are settings added since, which keep the earlier behaviour at their defaults."""
-    if isinstance(saved, dict) and isinstance(expected, dict):
-        return any(_differs(v, expected.get(k)) for k, v in saved.items())
-    return saved != expected
-
-
-def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
-    return json.loads(json.dumps(params))
-
-
-def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | EvalConfig:
-    """The typed configuration of a run of the plan (the runs' own ``params`` stay as declared)."""
-    p = run.params
-    if run.kind == "train":
-        config = load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
-            scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}
-        ).with_overrides(**p.get("overrides", {}))
-        return replace(config, scenario=run_scenario(p, config.train_demand, config.rows, config.cols))
-    env: dict[str, Any] = {"episode_s": p["seconds"], "seed": p["seed"]}
-    if "max_green_s" in p:
-        env["timing"] = {"max_green_s": p["max_green_s"]}
-    if "net" in p:  # a network of the run set's own (kind "network")
-        scenario = ScenarioConfig(net=str(root / p["net"]), routes=(str(root / p["routes"]),))
-    else:
-        scenario = run_scenario(p, p.get("demand", "test"))
-    if run.kind == "evaluate":
-        return checkpoint_config(root / p["checkpoint"], scenario=scenario, env=env, record_activations=p.get("record_activations", False))
-    if run.kind == "controller":
-        return EvalConfig(env=EnvConfig.from_dict(env), scenario=scenario, controller=p["controller"])
-    raise ValueError(f"unknown run kind {run.kind!r}")
-
-
-def run_scenario(params: dict[str, Any], demand: str, rows: int = 4, cols: int = 4) -> ScenarioConfig:
-    """The run's own files, or the built-in grid with ``demand``, read as the run's parameters say."""
-    files = params.get("files")
-    if files:
-        return ScenarioConfig(
-            net=files.get("net"), routes=tuple(files.get("routes", ())), sumocfg=files.get("sumocfg"),
-            reality=params.get("reality"), randomise=params.get("randomise"),
-        )  # fmt: skip
-    return ScenarioConfig(
-        rows=rows, cols=cols, demand=demand, reading=params.get("reading"), demand_scale=params.get("demand_scale"),
-        reality=params.get("reality"), randomise=params.get("randomise"),
-    )  # fmt: skip
 
 
 def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
@@ -144,6 +88,9 @@ def execute(
     address: str | None = None,
 ) -> dict[str, str]:
     """Execute ``runs`` (skipping finished ones); return key -> status.
+
+    A run set with a folder made with other settings than its run has now is refused before
+    any run starts (``ConfigError``, see :func:`~sb3_tsc.reproduce.saved.check_settings`).
 
     Parameters
     ----------

@@ -9,14 +9,13 @@ trip delay changes lie below zero and the mean throughput is at least 99 % of Ma
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.metrics import atomic_write_text, read_summary
 from sb3_tsc.reproduce.runsets import Scale
 from sb3_tsc.reproduce.tables import BASELINES, ci95, markdown_table, write_csv
 
@@ -39,7 +38,7 @@ def seed_summaries(folder: Path) -> dict[str, dict[str, Any]]:
     out = {}
     for d in sorted(Path(folder).glob("seed*")):
         if (d / "summary.json").is_file():
-            out[d.name] = json.loads((d / "summary.json").read_text())
+            out[d.name] = read_summary(d / "summary.json")
     return out
 
 
@@ -81,7 +80,12 @@ def ordering(rows: list[dict[str, Any]], config: str) -> str | None:
         return None
     ranked = sorted(SCHEMES, key=lambda s: delay[s])
     holds = ranked[0] == "s2r2l" and ranked[-1] == "idql"
-    return f"config '{config}': " + " < ".join(f"{s.upper()} {delay[s]:.1f} s" for s in ranked) + (" (the thesis's ordering holds)" if holds else " (the thesis's ordering does not hold)")
+    # as many decimals as it takes to show the order (a tie stays a tie: ``=``)
+    distinct = len({delay[s] for s in ranked})
+    digits = next((d for d in range(1, 7) if len({f"{delay[s]:.{d}f}" for s in ranked}) == distinct), 6)
+    shown = [f"{s.upper()} {delay[s]:.{digits}f} s" for s in ranked]
+    text = shown[0] + "".join((" = " if delay[a] == delay[b] else " < ") + t for a, b, t in zip(ranked, ranked[1:], shown[1:]))
+    return f"config '{config}': {text}" + (" (the thesis's ordering holds)" if holds else " (the thesis's ordering does not hold)")
 
 
 def _display(row: dict[str, Any]) -> dict[str, Any]:

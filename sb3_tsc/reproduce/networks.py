@@ -7,12 +7,11 @@ lanes beats fixed time and the network's own program on trip delay.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.metrics import atomic_write_text
-from sb3_tsc.reproduce.runsets import Scale
+from sb3_tsc.metrics import atomic_write_text, read_summary
+from sb3_tsc.reproduce.runsets import Plan, Scale
 from sb3_tsc.reproduce.tables import markdown_table, mean_spread, write_csv
 
 QUANTITIES = (
@@ -25,12 +24,14 @@ CHALLENGER = "max-pressure-lane"
 BEATEN = ("fixed-time", "sumo-static")
 
 
-def network_rows(root: Path, plan: dict[str, Any]) -> list[dict[str, Any]]:
-    sec = plan.get("networks", {})
+def network_rows(root: Path, plan: Plan) -> list[dict[str, Any]]:
+    sec = plan.networks
+    if sec is None:
+        return []
     rows = []
-    for name in sec.get("nets", {}):
-        for controller in sec.get("controllers", []):
-            runs = [json.loads(p.read_text()) for p in sorted((Path(root) / "networks" / name / controller).glob("seed*/summary.json"))]
+    for name in sec.nets:
+        for controller in sec.controllers:
+            runs = [read_summary(p) for p in sorted((Path(root) / "networks" / name / controller).glob("seed*/summary.json"))]
             if not runs:
                 continue
             row: dict[str, Any] = {"network": name, "controller": controller, "seeds": len(runs)}
@@ -54,20 +55,20 @@ def verdicts(rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-def report_networks(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_networks(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     rows = network_rows(root, plan)
     if not rows:
         return []
     out = Path(root) / "networks"
     written = [write_csv(out / "summary.csv", rows)]
-    sec = plan.get("networks", {})
+    seconds = plan.section("networks").seconds
     columns = [("network", "network"), ("controller", "controller"), ("seeds", "seeds")]
     for key, label in QUANTITIES:
         columns += [(key, label), (f"{key}_sd", "sd")]
     lines = [
         "# Controllers on networks made with SUMO's tools",
         "",
-        f"One episode of {float(sec.get('seconds', 3600.0)):g} s per seed (300 s Max Pressure warm-up not recorded); random trips of "
+        f"One episode of {seconds:g} s per seed (300 s Max Pressure warm-up not recorded); random trips of "
         "randomTrips.py with the seed; mean and sample sd over seeds. Trip delay charges every vehicle due to depart "
         "(dropped ones their whole wait).",
         "",

@@ -1,8 +1,8 @@
 """Tables (CSV and Markdown) and figures (PNG) of the reproduced experiments.
 
 Every figure's caption states the scale it was run at. Experiments with no finished runs are
-skipped, so the report can be written at any point of an interrupted sweep. (About 400 lines:
-one section per experiment of thesis 5.6, each writing its tables and figures together.)
+skipped, so the report can be written at any point of an interrupted sweep. The scheme
+comparison's tables and figures are in :mod:`sb3_tsc.reproduce.report_testing`.
 """
 
 from __future__ import annotations
@@ -16,230 +16,27 @@ import numpy as np
 
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.calibration import report_calibration
-from sb3_tsc.reproduce.headline import report_headline
+from sb3_tsc.reproduce.figures import CONTROLLERS, SCHEMES, SERIES, pyplot, save_figure, seed_dirs
 from sb3_tsc.reproduce.networks import report_networks
+from sb3_tsc.reproduce.plan import Plan
+from sb3_tsc.reproduce.report_testing import report_testing
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.sim2real import report_sim2real
-from sb3_tsc.reproduce.tables import (
-    BASELINES,
-    METRICS,
-    ci95,
-    intersection_table,
-    load_summaries,
-    markdown_table,
-    mean_spread,
-    read_episodes_csv,
-    read_metrics_csv,
-    thesis_table,
-    write_csv,
-)
-
-SCHEMES = ("idql", "s2rl", "s2r2l")
-CONTROLLERS = BASELINES
-SERIES = [("avg_delay_s", "average delay (s)"), ("queue_veh", "queued vehicles"), ("fuel_ml_s", "fuel rate (ml/s)")]
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, title: str, caption: str, path: Path, dpi: int = 110) -> Path:
-    """Title, a caption naming the scale, tight layout, PNG."""
-    plt = _plt()
-    fig.suptitle(title)
-    fig.text(0.5, 0.005, caption, ha="center", va="bottom", fontsize=7, wrap=True)
-    fig.tight_layout(rect=(0, 0.05, 1, 0.95))
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
-
-
-def _seed_dirs(folder: Path) -> list[Path]:
-    return sorted(p for p in Path(folder).glob("seed*") if p.is_dir())
-
-
-# -- testing (Figs. 18, 19; Tables 4, 5) ---------------------------------------------------------------
-
-
-def testing_groups(root: Path, config: str) -> dict[str, list[dict[str, Any]]]:
-    groups: dict[str, list[dict[str, Any]]] = {}
-    for c in CONTROLLERS:
-        runs = load_summaries(_seed_dirs(root / "testing" / "controllers" / c))
-        if runs:
-            groups[c] = runs
-    for s in SCHEMES:
-        runs = load_summaries(_seed_dirs(root / "testing" / config / s))
-        if runs:
-            groups[s] = runs
-    return groups
-
-
-def report_testing(root: Path, scale: Scale, plan: dict[str, Any], section: str = "testing") -> list[Path]:
-    """Tables 4 and 5, Figs. 18 and 19, the summary and the headline of the configs of ``plan[section]``."""
-    written: list[Path] = []
-    out = root / "testing"
-    summary_rows = []
-    configs = plan.get(section, {}).get("configs", [])
-    for config in configs:
-        groups = testing_groups(root, config)
-        if not any(s in groups for s in SCHEMES):
-            continue
-        for name, runs in groups.items():
-            row: dict[str, Any] = {"config": config if name in SCHEMES else "-", "controller": name, "seeds": len(runs)}
-            for key, _label in METRICS:
-                row[key], row[f"{key}_sd"], _n = mean_spread(r[key] for r in runs)
-            if not (name in CONTROLLERS and any(r["controller"] == name for r in summary_rows)):
-                summary_rows.append(row)
-        for quantity, table, ref_file, ref_suffix in (
-            ("delay_s", "table4_delay", "thesis_table4_delay.csv", "delay_s"),
-            ("queue_veh", "table5_queue", "thesis_table5_queue.csv", "queue_veh"),
-        ):
-            if "max-pressure" not in groups:
-                continue
-            cols = ["max-pressure", *[s for s in SCHEMES if s in groups]]
-            rows = intersection_table({k: groups[k] for k in cols}, quantity)
-            ref = thesis_table(ref_file)
-            for row in rows:
-                r = ref.get(row["intersection"])
-                if r:
-                    mp = float(r[f"mp_{ref_suffix}"])
-                    for s in SCHEMES:
-                        row[f"thesis_{s}_vs_mp_pct"] = (mp - float(r[f"{s}_{ref_suffix}"])) / mp * 100.0
-            written.append(write_csv(out / f"{table}_{config}.csv", rows))
-            shown = [{**row, **{c: _with_ci(row, c) for c in cols}} for row in rows]
-            columns = [("intersection", "")] + [(c, c.upper() if c in SCHEMES else "MP") for c in cols]
-            columns += [(f"{s}_vs_max-pressure_pct", f"{s.upper()} vs MP %") for s in SCHEMES if s in groups]
-            columns += [(f"thesis_{s}_vs_mp_pct", f"thesis {s.upper()} vs MP %") for s in SCHEMES]
-            unit = "s/veh" if quantity == "delay_s" else "veh"
-            head = (
-                f"# {'Table 4: intersection-level average delay' if quantity == 'delay_s' else 'Table 5: intersection-level average queue'} "
-                f"({unit}), config '{config}'\n\nMean ± 95 % CI (Student t) over {len(groups['max-pressure'])} seed(s); {scale.describe()}. "
-                "% improvement = (MP - scheme) / MP x 100 of the means, positive = better than Max Pressure.\n\n"
-            )
-            md = out / f"{table}_{config}.md"
-            atomic_write_text(md, head + markdown_table(shown, columns))
-            written.append(md)
-        written += _figure_testing(root, config, groups, scale)
-    if summary_rows:
-        written.append(write_csv(out / "summary.csv", summary_rows))
-        columns = [("config", "config"), ("controller", "controller"), ("seeds", "seeds")]
-        for key, label in METRICS:
-            columns += [(key, label), (f"{key}_sd", "sd")]
-        md = out / "summary.md"
-        atomic_write_text(md, f"# Test demand, whole episode: mean and sd over seeds\n\n{scale.describe()}\n\n" + markdown_table(summary_rows, columns))
-        written.append(md)
-    written += report_headline(root, scale, configs)
-    return written
-
-
-def _with_ci(row: dict[str, Any], name: str) -> str:
-    """``mean ± half-width`` of one column of an intersection table (mean alone for one seed)."""
-    mean, half = row[name], row.get(f"{name}_ci95", float("nan"))
-    if math.isnan(mean):
-        return "n/a"
-    return f"{mean:.1f} ± {half:.1f}" if math.isfinite(half) else f"{mean:.1f}"
-
-
-def _moving_mean(y: np.ndarray, k: int) -> np.ndarray:
-    """Centred moving mean over ``k`` points; the window shrinks at the ends (no zero padding)."""
-    window = np.ones(max(1, min(k, len(y))))
-    return np.convolve(np.nan_to_num(y), window, mode="same") / np.convolve(np.isfinite(y).astype(float), window, mode="same")
-
-
-def _mean_series(folders: list[Path], column: str) -> tuple[np.ndarray, np.ndarray] | None:
-    # only finished runs (with a summary), as in the tables
-    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "summary.json").is_file()]
-    if not series:
-        return None
-    n = min(len(s["time_s"]) for s in series)
-    return series[0]["time_s"][:n], np.nanmean([s[column][:n] for s in series], axis=0)
-
-
-def _smoothed_band(folders: list[Path], column: str, window_s: float = 300.0) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Time, mean over seeds of each seed's moving mean, and the 95 % CI half-width at each time."""
-    series = [read_metrics_csv(f / "metrics.csv") for f in folders if (f / "summary.json").is_file()]
-    if not series:
-        return None
-    n = min(len(s["time_s"]) for s in series)
-    t = series[0]["time_s"][:n]
-    k = max(1, int(window_s / max(1.0, t[1] - t[0]))) if n > 1 else 1
-    smooth = np.array([_moving_mean(s[column][:n], k) for s in series])
-    half = np.array([ci95(smooth[:, i])[1] for i in range(n)]) if len(series) > 1 else np.full(n, np.nan)
-    return t, smooth.mean(axis=0), half
-
-
-def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Scale) -> list[Path]:
-    plt = _plt()
-    written = []
-    folders = {
-        name: _seed_dirs(root / "testing" / ("controllers" if name in CONTROLLERS else config) / name) for name in groups
-    }
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    for ax, (column, label) in zip(axes, SERIES):
-        for name, dirs in folders.items():
-            got = _smoothed_band(dirs, column)  # 5-minute moving mean to make the periods readable
-            if got is not None:
-                t, y, half = got
-                (line,) = ax.plot(t, y, label=name, lw=1)
-                if np.isfinite(half).any():
-                    ax.fill_between(t, y - half, y + half, color=line.get_color(), alpha=0.15, lw=0)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0].legend(ncol=5, fontsize=8)
-    axes[-1].set_xlabel("simulated time (s)")
-    written.append(
-        _save(
-            fig,
-            f"Test demand: three metrics over the episode (config '{config}', mean over seeds)",
-            scale.describe() + "; 300 s moving mean; bands: 95 % CI over seeds",
-            root / "testing" / f"fig18_test_timeseries_{config}.png",
-        )
-    )
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
-    for ax, name in zip(axes, ("s2r2l", "max-pressure")):
-        if name not in folders:
-            continue
-        for column, label in SERIES:
-            got = _mean_series(folders[name], column)
-            if got is None:
-                continue
-            t, y = got
-            lo, hi = np.nanmin(y), np.nanmax(y)
-            ax.plot(t, (y - lo) / (hi - lo) if hi > lo else y * 0, label=label, lw=1)
-        ax.set_title(name)
-        ax.set_xlabel("simulated time (s)")
-        ax.grid(alpha=0.3)
-    axes[0].set_ylabel("normalised to [0, 1]")
-    axes[0].legend(fontsize=8)
-    written.append(
-        _save(
-            fig,
-            f"Normalised metrics of S2R2L and Max Pressure on the test demand (config '{config}')",
-            scale.describe(),
-            root / "testing" / f"fig19_normalised_{config}.png",
-        )
-    )
-    return written
+from sb3_tsc.reproduce.tables import load_summaries, markdown_table, mean_spread, read_episodes_csv, read_metrics_csv, thesis_table, write_csv
 
 
 # -- training (Fig. 17) --------------------------------------------------------------------------------
 
 
-def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_training(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     from scipy import stats
 
-    plt = _plt()
+    plt = pyplot()
     written = []
-    for config in plan.get("training", {}).get("configs", []):
+    for config in plan.training.configs if plan.training is not None else ():
         curves = {}
         for scheme in SCHEMES:
-            runs = [read_episodes_csv(d / "episodes.csv") for d in _seed_dirs(root / "training" / config / scheme) if (d / "episodes.csv").is_file()]
+            runs = [read_episodes_csv(d / "episodes.csv") for d in seed_dirs(root / "training" / config / scheme) if (d / "episodes.csv").is_file()]
             runs = [r for r in runs if r]
             if runs:
                 curves[scheme] = runs
@@ -265,7 +62,7 @@ def report_training(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)
         rows += _validation_panels(grid[1], curves, root, config)
-        path = _save(
+        path = save_figure(
             fig,
             f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band; "
             "below: greedy validation episodes beside the baselines on the same episodes",
@@ -283,7 +80,7 @@ def _validation_panels(axes, curves: dict[str, list[dict[str, np.ndarray]]], roo
     """Validation metrics of each scheme at its validated episodes (mean over seeds), and every
     baseline on the same validation episodes as a horizontal line."""
     rows = []
-    baselines = {c: load_summaries(_seed_dirs(root / "training" / "controllers" / c)) for c in CONTROLLERS}
+    baselines = {c: load_summaries(seed_dirs(root / "training" / "controllers" / c)) for c in CONTROLLERS}
     episodes = max(min(len(r["episode"]) for r in runs) for runs in curves.values())
     for ax, (column, summary_key, label) in zip(axes, VALIDATION_PANELS):
         for scheme, runs in curves.items():
@@ -312,21 +109,23 @@ def _validation_panels(axes, curves: dict[str, list[dict[str, np.ndarray]]], roo
 # -- weights (Fig. 16) ---------------------------------------------------------------------------------
 
 
-def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
-    plt = _plt()
-    sec = plan.get("weights", {})
+def report_weights(root: Path, scale: Scale, plan: Plan) -> list[Path]:
+    sec = plan.weights
+    if sec is None:
+        return []
+    plt = pyplot()
     written = []
-    for config in sec.get("configs", []):
+    for config in sec.configs:
         data, rows = {}, []
-        for n in sec.get("self_weights", []):
-            dirs = [d / "test" for d in _seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "summary.json").is_file()]
+        for n in sec.self_weights:
+            dirs = [d / "test" for d in seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "summary.json").is_file()]
             if dirs:
                 data[n] = _weight_row(rows, dirs, {"controller": "s2r2l", "self_weight": n})
         if not data:
             continue
-        seeds = {d.name for n in data for d in _seed_dirs(root / "weights" / config / f"n{n:g}")}
-        for controller in sec.get("controllers", []):  # the same test episodes under the baselines
-            dirs = [d for d in _seed_dirs(root / "testing" / "controllers" / controller) if d.name in seeds and (d / "summary.json").is_file()]
+        seeds = {d.name for n in data for d in seed_dirs(root / "weights" / config / f"n{n:g}")}
+        for controller in sec.controllers:  # the same test episodes under the baselines
+            dirs = [d for d in seed_dirs(root / "testing" / "controllers" / controller) if d.name in seeds and (d / "summary.json").is_file()]
             if dirs:
                 _weight_row(rows, dirs, {"controller": controller, "self_weight": None})
         fig, axes = plt.subplots(1, 3, figsize=(15, 4))
@@ -337,7 +136,7 @@ def report_weights(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]
             ax.set_xlabel("self weight n")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        path = _save(
+        path = save_figure(
             fig,
             f"S2R2L with different self weights on the test demand (config '{config}'): metrics over the episode",
             scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers",
@@ -370,16 +169,18 @@ def _weight_row(rows: list[dict[str, Any]], dirs: list[Path], label: dict[str, A
 # -- sensitivity (Table 6) -----------------------------------------------------------------------------
 
 
-def report_sensitivity(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
-    sec = plan.get("sensitivity", {})
+def report_sensitivity(root: Path, scale: Scale, plan: Plan) -> list[Path]:
+    sec = plan.sensitivity
+    if sec is None:
+        return []
     ref = thesis_table("thesis_table6_max_green.csv")
     rows = []
-    for config in sec.get("configs", []):
-        for g in sec.get("max_green_s", []):
+    for config in sec.configs:
+        for g in sec.max_green_s:
             for name, base in [("s2r2l", root / "sensitivity" / config / "s2r2l")] + [
-                (c, root / "sensitivity" / "controllers" / c) for c in sec.get("controllers", [])
+                (c, root / "sensitivity" / "controllers" / c) for c in sec.controllers
             ]:
-                runs = load_summaries(d / f"max_green_{g:g}" for d in _seed_dirs(base))
+                runs = load_summaries(d / f"max_green_{g:g}" for d in seed_dirs(base))
                 if not runs:
                     continue
                 row: dict[str, Any] = {"config": config if name == "s2r2l" else "-", "controller": name, "max_green_s": g, "seeds": len(runs)}
@@ -406,13 +207,13 @@ def report_sensitivity(root: Path, scale: Scale, plan: dict[str, Any]) -> list[P
 # -- t-SNE (Fig. 20) -----------------------------------------------------------------------------------
 
 
-def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_tsne(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     from sklearn.manifold import TSNE
 
-    plt = _plt()
+    plt = pyplot()
     written = []
-    for config in plan.get("tsne", {}).get("configs", []):
-        for seed_dir in _seed_dirs(root / "tsne" / config / "s2r2l"):
+    for config in plan.tsne.configs if plan.tsne is not None else ():
+        for seed_dir in seed_dirs(root / "tsne" / config / "s2r2l"):
             path = seed_dir / "activations.npz"
             if not path.is_file():
                 continue
@@ -433,7 +234,7 @@ def report_tsne(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
                 ax.set_yticks([])
             axes[0][0].legend(fontsize=7, markerscale=3)
             written.append(
-                _save(
+                save_figure(
                     fig,
                     f"t-SNE of first-layer activations of the S2R2L agents on the test demand ({config}, {seed_dir.name}), coloured by chosen stage",
                     scale.describe(),
@@ -457,7 +258,7 @@ REPORTS = {
 }
 
 
-def write_reports(experiments: list[str], root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def write_reports(experiments: list[str], root: Path, scale: Scale, plan: Plan) -> list[Path]:
     """Write the tables and figures of ``experiments`` from the runs finished under ``root``."""
     names = list(ALL_ORDER) if "all" in experiments else experiments
     written: list[Path] = []

@@ -18,110 +18,37 @@ The protocol (``[search]`` of ``experiments/configs/reproduce.toml``):
 
 The test demand is never run. Everything lands under ``search/``: one folder per trial
 (``trial.json`` with settings and scores), ``trials.csv``, ``chosen.json`` and ``summary.md``.
-(About 300 lines: the protocol, its plan and its report read best together.)
+Its plan, the ``[search]`` table, is :class:`~sb3_tsc.reproduce.search_plan.SearchPlan`.
 """
 
 from __future__ import annotations
 
 import json
-import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.metrics import atomic_write_text, write_json
+from sb3_tsc.metrics import atomic_write_text, read_summary, write_json
 from sb3_tsc.reproduce.executor import execute
-from sb3_tsc.reproduce.runsets import RunSpec, Scale, demand_reading
+from sb3_tsc.reproduce.plan import Plan
+from sb3_tsc.reproduce.search_plan import SearchPlan, space_entry
+from sb3_tsc.reproduce.specs import RunSpec, Scale
 from sb3_tsc.reproduce.tables import markdown_table, write_csv
+
+__all__ = ["ROOT", "Search", "SearchPlan", "distribution", "overrides", "trial_score"]
 
 ROOT = "search"
 THROUGHPUT_FLOOR = 0.99  # the target: at least 99 % of Max Pressure's throughput
 
 
-@dataclass(frozen=True)
-class SearchPlan:
-    """The ``[search]`` section of the plan, checked.
-
-    Parameters
-    ----------
-    base_config:
-        Training configuration the trials start from (a file of the configs folder).
-    scheme:
-        The scheme trained in every trial.
-    trials:
-        Number of trials.
-    startup_trials:
-        Random trials before TPE models the history.
-    sampler_seed:
-        Seed of the sampler.
-    train_seed:
-        Trial ``k`` trains with seed ``train_seed + k``.
-    validation_seeds:
-        Seeds of the train-demand episodes that score a trial (never a training or test seed).
-    recheck_top, recheck_seeds:
-        How many of the best trials are trained again, and with which seeds.
-    throughput_penalty:
-        Score charged per unit of throughput share below 0.99 of Max Pressure's.
-    space:
-        Dotted configuration path -> list of choices, or ``{"low", "high", "log"}``.
-    fixed:
-        Dotted configuration path -> value set in every trial (and in the chosen configuration).
-    """
-
-    base_config: str
-    scheme: str
-    trials: int
-    startup_trials: int
-    sampler_seed: int
-    train_seed: int
-    validation_seeds: tuple[int, ...]
-    recheck_top: int
-    recheck_seeds: tuple[int, ...]
-    throughput_penalty: float
-    space: dict[str, Any]
-    fixed: dict[str, Any]
-
-    @classmethod
-    def from_plan(cls, plan: dict[str, Any]) -> "SearchPlan":
-        s = plan.get("search")
-        if not s or not s.get("space"):
-            raise ConfigError("the plan has no [search] section with a [search.space]; add one (see experiments/configs/reproduce.toml)")
-        out = cls(
-            base_config=str(s.get("base_config", "tuned")),
-            scheme=str(s.get("scheme", "s2r2l")),
-            trials=int(s.get("trials", 32)),
-            startup_trials=int(s.get("startup_trials", 8)),
-            sampler_seed=int(s.get("sampler_seed", 0)),
-            train_seed=int(s.get("train_seed", 1000)),
-            validation_seeds=tuple(int(x) for x in s.get("validation_seeds", [2001, 2002])),
-            recheck_top=int(s.get("recheck_top", 3)),
-            recheck_seeds=tuple(int(x) for x in s.get("recheck_seeds", [1101, 1102])),
-            throughput_penalty=float(s.get("throughput_penalty", 10.0)),
-            space=dict(s["space"]),
-            fixed=dict(s.get("fixed", {})),
-        )
-        for path, spec in out.space.items():
-            distribution(path, spec)  # refuses a malformed entry before anything runs
-        if out.trials < 1 or not out.validation_seeds:
-            raise ConfigError("[search] needs trials >= 1 and at least one validation seed")
-        return out
-
-
 def distribution(path: str, spec: Any):
-    """The Optuna distribution of one ``[search.space]`` entry."""
+    """The Optuna distribution of one ``[search.space]`` entry (checked by :func:`space_entry`)."""
     from optuna.distributions import CategoricalDistribution, FloatDistribution
 
-    if isinstance(spec, list) and spec:
-        return CategoricalDistribution(spec)
-    if isinstance(spec, dict) and {"low", "high"} <= set(spec):
-        low, high = float(spec["low"]), float(spec["high"])
-        if not (math.isfinite(low) and math.isfinite(high) and low < high):
-            raise ConfigError(f"[search.space] {path}: give finite bounds with low < high")
-        if spec.get("log", False) and low <= 0:
-            raise ConfigError(f"[search.space] {path}: a log range needs low > 0")
-        return FloatDistribution(low, high, log=bool(spec.get("log", False)))
-    raise ConfigError(f"[search.space] {path}: give a list of choices or {{low = ..., high = ..., log = true|false}}")
+    entry = space_entry(path, spec)
+    if isinstance(entry, tuple):
+        return CategoricalDistribution(entry)
+    return FloatDistribution(entry["low"], entry["high"], log=entry["log"])
 
 
 def overrides(params: dict[str, Any]) -> dict[str, Any]:
@@ -154,7 +81,7 @@ class Search:
     Parameters
     ----------
     plan:
-        The experiment plan (``[search]``, ``[scenario]``).
+        The experiment plan (its ``[search]`` and ``[scenario]``).
     scale:
         Training episodes and their length for every trial.
     root:
@@ -167,10 +94,10 @@ class Search:
         Print progress lines.
     """
 
-    def __init__(self, plan: dict[str, Any], scale: Scale, root: Path, configs_dir: Path, workers: int | None = None, echo: bool = True) -> None:
-        self.plan = SearchPlan.from_plan(plan)
+    def __init__(self, plan: Plan, scale: Scale, root: Path, configs_dir: Path, workers: int | None = None, echo: bool = True) -> None:
+        self.plan: SearchPlan = plan.section("search")
         self.scale = scale
-        self.demand = demand_reading(plan)
+        self.demand = plan.scenario.demand()
         self.root = Path(root).resolve()
         self.configs_dir = Path(configs_dir)
         self.workers = workers or 2
@@ -211,7 +138,7 @@ class Search:
             raise ConfigError(f"search runs did not finish: {', '.join(failed)}; see their run.json, fix the cause and rerun")
 
     def _summaries(self, keys: list[str]) -> list[dict[str, Any]]:
-        return [json.loads((self.root / k / "summary.json").read_text()) for k in keys]
+        return [read_summary(self.root / k / "summary.json") for k in keys]
 
     def _score(self, name: str) -> tuple[float, list[dict[str, float]]]:
         trial = self._summaries([f"{ROOT}/{name}/val-seed{s}" for s in self.plan.validation_seeds])

@@ -23,56 +23,44 @@ import json
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.errors import ConfigError
+from sb3_tsc.reproduce.plan import Plan
+from sb3_tsc.reproduce.sim2real_plan import Sim2RealPlan
 from sb3_tsc.reproduce.specs import RunSpec, Scale
 from sb3_tsc.reproduce.tables import ci95, load_summaries, markdown_table, write_csv
-from sb3_tsc.runner.sim_to_real import METHODS, real_evaluation_seed
+from sb3_tsc.runner.sim_to_real import real_evaluation_seed
 
 ROOT = "sim_to_real"
 
 
-def _scaled(sec: dict[str, Any], key: str, scale: Scale) -> Any:
-    value = sec[key]
-    if isinstance(value, dict):
-        if scale.name not in value:
-            raise ConfigError(f"[sim2real] {key} names no value for scale '{scale.name}'; add one")
-        return value[scale.name]
-    return value
-
-
-def describe(scale: Scale, sec: dict[str, Any]) -> str:
+def describe(scale: Scale, sec: Sim2RealPlan) -> str:
     """The experiment's scale in words."""
-    episodes = int(_scaled(sec, "train_episodes", scale)) if "train_episodes" in sec else scale.train_episodes
     return (
-        f"scale '{scale.name}': PPO agents trained {episodes} episodes of {scale.train_episode_s:g} s (train demand), "
-        f"real episodes of {float(_scaled(sec, 'real_episode_s', scale)):g} s, R = {sec.get('real_episodes')} real episodes, "
+        f"scale '{scale.name}': PPO agents trained {sec.train_episodes_at(scale)} episodes of {scale.train_episode_s:g} s (train demand), "
+        f"real episodes of {sec.real_episode_s_at(scale):g} s, R = {sec.real_episodes} real episodes, "
         f"seeds [{', '.join(str(s) for s in scale.seeds)}]"
     )
 
 
-def sim2real_runs(scale: Scale, plan: dict[str, Any], seeds: tuple[int, ...], demand: dict[str, Any]) -> list[RunSpec]:
+def sim2real_runs(scale: Scale, sec: Sim2RealPlan, demand: dict[str, Any]) -> list[RunSpec]:
     """Every run of the experiment (see the module's description)."""
-    sec = plan.get("sim2real")
-    if not sec or "reality" not in sec or "randomise" not in sec:
-        raise ConfigError("the plan has no [sim2real] with [sim2real.reality] and [sim2real.randomise]; see experiments/configs/reproduce.toml")
-    real_s = float(_scaled(sec, "real_episode_s", scale))
-    reality, randomise = dict(sec["reality"]), dict(sec["randomise"])
-    tuning = {"real_episodes": int(sec["real_episodes"]), "sim_episodes": int(sec["sim_episodes"]), **sec.get("fine_tune", {})}
+    real_s = sec.real_episode_s_at(scale)
+    reality, randomise = dict(sec.reality), dict(sec.randomise)
+    tuning = {**sec.tuning_budget(), **sec.fine_tune}
+    episodes = sec.train_episodes_at(scale)
     runs: list[RunSpec] = []
-    for seed in seeds:
+    for seed in sec.seeds_of(scale):
         base = f"{ROOT}/seed{seed}"
         e = real_evaluation_seed(seed)
-        episodes = int(_scaled(sec, "train_episodes", scale)) if "train_episodes" in sec else scale.train_episodes
-        train = {"config": sec["config"], "scheme": sec["scheme"], "seed": seed, "episodes": episodes, "episode_s": scale.train_episode_s, **demand}
+        train = {"config": sec.config, "scheme": sec.scheme, "seed": seed, "episodes": episodes, "episode_s": scale.train_episode_s, **demand}
         sim_ckpt, dr_ckpt = f"{base}/training/sim", f"{base}/training/randomised"
         runs.append(RunSpec(sim_ckpt, "train", train))
         runs.append(RunSpec(dr_ckpt, "train", {**train, "randomise": randomise}))
         runs.append(RunSpec(f"{base}/sim/ppo-test", "evaluate", {"checkpoint": sim_ckpt, "seconds": scale.eval_episode_s, "seed": seed, **demand}, (sim_ckpt,)))
         runs.append(RunSpec(f"{base}/sim/ppo", "evaluate", {"checkpoint": sim_ckpt, "seconds": real_s, "seed": e, **demand}, (sim_ckpt,)))
-        for controller in sec["controllers"]:
+        for controller in sec.controllers:
             runs.append(RunSpec(f"{base}/sim/{controller}", "controller", {"controller": controller, "seconds": real_s, "seed": e, **demand}))
             runs.append(RunSpec(f"{base}/real/{controller}", "controller", {"controller": controller, "seconds": real_s, "seed": e, "reality": reality, **demand}))
-        for method in sec.get("methods", METHODS):
+        for method in sec.methods:
             params = {"checkpoint": sim_ckpt, "method": method, "seconds": real_s, "seed": seed, "reality": reality, **tuning, **demand}
             runs.append(RunSpec(f"{base}/real/{method}", "fine-tune", params, (sim_ckpt,)))
         params = {"checkpoint": dr_ckpt, "method": "zero-shot", "seconds": real_s, "seed": seed, "reality": reality, **tuning, **demand}
@@ -165,12 +153,14 @@ def simulation_rows(root: Path, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
     return rows
 
 
-def report_sim2real(root: Path, scale: Scale, plan: dict[str, Any]) -> list[Path]:
+def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     """``sim_to_real/curves.csv``, ``curves.md``, ``curves.png`` and ``ppo_in_simulation.md``
     from the finished runs."""
-    sec = plan.get("sim2real", {})
-    seeds = scale.seeds if sec.get("seeds", "all") == "all" else scale.seeds[:1]
-    rows = curve_rows(root, seeds, list(sec.get("methods", METHODS)), list(sec.get("controllers", [])))
+    sec = plan.sim2real
+    if sec is None:
+        return []
+    seeds = sec.seeds_of(scale)
+    rows = curve_rows(root, seeds, list(sec.methods), list(sec.controllers))
     if not rows:
         return []
     out = root / ROOT

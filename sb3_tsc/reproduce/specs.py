@@ -5,10 +5,24 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from sb3_tsc.reproduce.checks import number, seeds, text, whole
+
 
 @dataclass(frozen=True)
 class Scale:
-    """Episode lengths, episode count and seeds of a scale."""
+    """Episode lengths, episode count and seeds of a scale (a ``[scales.<name>]`` table).
+
+    Parameters
+    ----------
+    name:
+        The scale's name (``--scale``).
+    train_episode_s, train_episodes:
+        Length and number of the training episodes (train demand).
+    eval_episode_s:
+        Length of the evaluation episodes (test demand).
+    seeds:
+        The seeds every experiment runs (``seeds = "all"``), or the first of (``"first"``).
+    """
 
     name: str
     train_episode_s: float
@@ -16,10 +30,20 @@ class Scale:
     eval_episode_s: float
     seeds: tuple[int, ...]
 
-    def describe(self) -> str:
+    def __post_init__(self) -> None:
+        where = f"[scales.{self.name}]"
+        text(self.name, "[scales]", "name", "quick")
+        # floats, as the runs' parameters always hold them (600 and 600.0 are one setting)
+        object.__setattr__(self, "train_episode_s", number(self.train_episode_s, where, "train_episode_s", 600.0))
+        object.__setattr__(self, "train_episodes", whole(self.train_episodes, where, "train_episodes", 2))
+        object.__setattr__(self, "eval_episode_s", number(self.eval_episode_s, where, "eval_episode_s", 600.0))
+        object.__setattr__(self, "seeds", seeds(self.seeds, where))
+
+    def describe(self, training: bool = True) -> str:
+        """The scale in words (``training``: with its training episodes, for run sets that train)."""
+        trained = f"{self.train_episodes} training episodes of {self.train_episode_s:g} s (train demand), " if training else ""
         return (
-            f"scale '{self.name}': {self.train_episodes} training episodes of {self.train_episode_s:g} s "
-            f"(train demand), evaluation episodes of {self.eval_episode_s:g} s (test demand), "
+            f"scale '{self.name}': {trained}evaluation episodes of {self.eval_episode_s:g} s (test demand), "
             f"seeds [{', '.join(str(s) for s in self.seeds)}]"
         )
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 
-from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.metrics import atomic_write_text, read_summary
 
 METRICS = [
     ("mean_avg_delay_s", "avg delay (s)"),
@@ -82,7 +81,7 @@ def load_summaries(folders: Iterable[Path]) -> list[dict[str, Any]]:
     for folder in folders:
         path = Path(folder) / "summary.json"
         if path.is_file():
-            out.append(json.loads(path.read_text()))
+            out.append(read_summary(path))
     return out
 
 

@@ -1,0 +1,204 @@
+"""The experiment plan (``experiments/configs/reproduce.toml``) as one typed, checked object.
+
+:func:`load_plan` reads the file once and builds a :class:`Plan`: its scales, how every run
+reads the grid's demand (``[scenario]``), and one table per experiment. Every key and value is
+checked as the training configurations are (an unknown key, a quoted number, a negative seed,
+an unknown controller are refused in one line), so a bad plan stops before any run starts.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from sb3_tsc.errors import ConfigError, reject_unknown_keys
+from sb3_tsc.reproduce.checks import SEE, entries, from_table, frozen, number, shown, text
+from sb3_tsc.reproduce.search_plan import SearchPlan
+from sb3_tsc.reproduce.sim2real_plan import Sim2RealPlan
+from sb3_tsc.reproduce.sections import (
+    CalibrationPlan,
+    FullscalePlan,
+    NetworksPlan,
+    SensitivityPlan,
+    TestingPlan,
+    TrainingPlan,
+    TsnePlan,
+    WeightsPlan,
+)
+from sb3_tsc.reproduce.specs import Scale
+from sb3_tsc.scenario import TEST_SCHEDULE
+from sb3_tsc.scenario.demand import READINGS
+
+SCENARIO_FILES = ("net", "routes", "sumocfg")
+
+
+@dataclass(frozen=True)
+class ScenarioPlan:
+    """``[scenario]``: what every run of the plan simulates.
+
+    Parameters
+    ----------
+    reading, demand_scale:
+        How the grid's schedules are read (default: the calibrated reading of the test schedule).
+    net, routes, sumocfg:
+        Your own files instead of the grid, which every run then trains and tests on.
+    """
+
+    reading: str | None = None
+    demand_scale: float | None = None
+    net: str | None = None
+    routes: tuple[str, ...] = ()
+    sumocfg: str | None = None
+
+    def __post_init__(self) -> None:
+        w = "[scenario]"
+        for key, example in (("net", "my.net.xml"), ("sumocfg", "my.sumocfg")):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            value = str(value) if isinstance(value, Path) else value
+            if not isinstance(value, str) or not value.strip():
+                raise ConfigError(f'{w} {key} = {shown(value)} is not a file name; write e.g. {key} = "{example}"')
+            object.__setattr__(self, key, value)
+        routes = entries(self.routes, w, "routes", ["my.rou.xml"], lambda v: None if isinstance(v, (str, Path)) and str(v) else "is not a file name")
+        object.__setattr__(self, "routes", tuple(str(r) for r in routes))
+        if self.routes and not (self.net or self.sumocfg):
+            raise ConfigError("[scenario] routes need a network; add net = ... (the network the routes belong to)")
+        if self.reading is not None:
+            text(self.reading, w, "reading", TEST_SCHEDULE.reading, READINGS)
+        if self.demand_scale is not None:
+            object.__setattr__(self, "demand_scale", number(self.demand_scale, w, "demand_scale", TEST_SCHEDULE.scale))
+        grid_only = [k for k in ("reading", "demand_scale") if getattr(self, k) is not None]
+        if self.uses_files and grid_only:
+            raise ConfigError(f"[scenario] {' and '.join(grid_only)} {'apply' if len(grid_only) > 1 else 'applies'} to the built-in grid, not to your own files; drop {'them' if len(grid_only) > 1 else 'it'}")
+
+    @property
+    def uses_files(self) -> bool:
+        return bool(self.net or self.sumocfg)
+
+    def demand(self) -> dict[str, Any]:
+        """What every run simulates, as part of its parameters (so a run made on another scenario
+        is never taken for a finished one): your files (under ``"files"``), or the grid's reading."""
+        if self.uses_files:
+            files: dict[str, Any] = {k: getattr(self, k) for k in ("net", "sumocfg") if getattr(self, k)}
+            if self.routes:
+                files["routes"] = list(self.routes)
+            return {"files": {k: files[k] for k in SCENARIO_FILES if k in files}}
+        reading = self.reading if self.reading is not None else TEST_SCHEDULE.reading
+        scale = self.demand_scale if self.demand_scale is not None else TEST_SCHEDULE.scale
+        return {"reading": reading, "demand_scale": float(scale)}
+
+
+SECTIONS: dict[str, type] = {
+    "calibration": CalibrationPlan,
+    "weights": WeightsPlan,
+    "training": TrainingPlan,
+    "testing": TestingPlan,
+    "fullscale": FullscalePlan,
+    "sensitivity": SensitivityPlan,
+    "tsne": TsnePlan,
+    "networks": NetworksPlan,
+    "sim2real": Sim2RealPlan,
+    "search": SearchPlan,
+}
+"""Each experiment's table of the plan (absent tables are None: their experiments cannot run)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Plan:
+    """An experiment plan, checked.
+
+    Parameters
+    ----------
+    scales:
+        Scale name -> :class:`Scale` (``--scale``).
+    scenario:
+        What every run simulates.
+    calibration, weights, training, testing, fullscale, sensitivity, tsne, networks, sim2real, search:
+        Each experiment's table, or None when the plan has none.
+    """
+
+    scales: Mapping[str, Scale]
+    scenario: ScenarioPlan = field(default_factory=ScenarioPlan)
+    calibration: CalibrationPlan | None = None
+    weights: WeightsPlan | None = None
+    training: TrainingPlan | None = None
+    testing: TestingPlan | None = None
+    fullscale: FullscalePlan | None = None
+    sensitivity: SensitivityPlan | None = None
+    tsne: TsnePlan | None = None
+    networks: NetworksPlan | None = None
+    sim2real: Sim2RealPlan | None = None
+    search: SearchPlan | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scales, Mapping) or not self.scales:
+            raise ConfigError(f"the plan has no scales; add a [scales.<name>] table per scale ({SEE})")
+        for name, scale in self.scales.items():
+            if not isinstance(scale, Scale) or scale.name != name:
+                raise ConfigError(f"[scales.{name}] is not a scale named '{name}'; write it as a [scales.{name}] table")
+        object.__setattr__(self, "scales", frozen(self.scales))
+        for where, key, value in self._per_scale_settings():
+            unknown = sorted(set(value) - set(self.scales)) if isinstance(value, Mapping) else []
+            if unknown:
+                raise ConfigError(f"{where} {key} names scale(s) {', '.join(unknown)} the plan does not have; use {', '.join(self.scales)}")
+
+    def _per_scale_settings(self) -> list[tuple[str, str, Any]]:
+        found = []
+        if self.calibration is not None:
+            found.append(("[calibration]", "episode_s", self.calibration.episode_s))
+        if self.sim2real is not None:
+            found += [("[sim2real]", "train_episodes", self.sim2real.train_episodes), ("[sim2real]", "real_episode_s", self.sim2real.real_episode_s)]
+        return found
+
+    def scale(self, name: str) -> Scale:
+        """The scale called ``name``."""
+        if name not in self.scales:
+            raise ConfigError(f"unknown scale '{name}'; choose one of {', '.join(self.scales)} (the [scales] of the plan)")
+        return self.scales[name]
+
+    def section(self, name: str) -> Any:
+        """The table of experiment ``name``; a plan without it cannot run the experiment."""
+        sec = getattr(self, name, None) if name in SECTIONS else None
+        if sec is None:
+            raise ConfigError(f"the plan has no [{name}] section; add one ({SEE}) or run other experiments")
+        return sec
+
+    def on_files(self, net: str | None = None, routes: tuple[str, ...] = (), sumocfg: str | None = None) -> "Plan":
+        """The same plan with every run on your own files instead of the built-in grid."""
+        return replace(self, scenario=ScenarioPlan(net=net, routes=tuple(routes), sumocfg=sumocfg))
+
+
+def plan_from_dict(data: Mapping[str, Any]) -> Plan:
+    """A :class:`Plan` from the tables of a plan file (unknown tables and keys are refused)."""
+    reject_unknown_keys(["scales", "scenario", *SECTIONS], data, "plan")
+    scales = data.get("scales")
+    if not isinstance(scales, Mapping):
+        raise ConfigError(f"scales = {shown(scales)} is not a table of scales; write one [scales.<name>] table per scale ({SEE})")
+    built = {name: from_table(Scale, table, f"[scales.{name}]", name=name) for name, table in scales.items()}
+    sections = {name: from_table(cls, data[name], f"[{name}]") for name, cls in SECTIONS.items() if name in data}
+    scenario = from_table(ScenarioPlan, data.get("scenario", {}), "[scenario]")
+    return Plan(scales=built, scenario=scenario, **sections)
+
+
+def load_plan(path: str | Path) -> Plan:
+    """Read and check the experiment plan at ``path``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"experiment plan '{path}' does not exist; give --plan a plan file such as experiments/configs/reproduce.toml")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"experiment plan '{path}' is not valid TOML ({exc})") from None
+    try:
+        return plan_from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"experiment plan '{path}': {exc}") from None
+
+
+def scale_from_plan(plan: Plan, name: str) -> Scale:
+    """The scale called ``name`` of ``plan`` (one line naming the known scales if it has none)."""
+    return plan.scale(name)
