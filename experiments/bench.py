@@ -1,6 +1,6 @@
 """Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy.
 
-(One script of about 700 lines on purpose: each section's measurements sit beside the table it prints, and each
+(One script of about 800 lines on purpose: each section's measurements sit beside the table it prints, and each
 measurement is a module-level function so a spawned process can run it.)
 
     python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
@@ -41,12 +41,14 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import functools
+import math
 import multiprocessing as mp
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 CONFIGS = Path(__file__).resolve().parent / "configs"
 SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster")
@@ -661,26 +663,120 @@ def section_cluster(runs: int, sweep_seconds: float) -> None:
     print(f"1 local worker {one:.1f} s, the 2-node cluster {cluster:.1f} s -> {one / cluster:.2f}x; both nodes stopped")
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--seconds", type=float, default=3600.0, help="episode length of the modes section (default 3600)")
-    p.add_argument("--seed", type=int, default=0)
+# -- command line ----------------------------------------------------------------------------------
+
+
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit code 2, no usage dump
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+@functools.cache
+def shortest_episode_s() -> tuple[float, str]:
+    """The shortest episode every run of the benchmark accepts, and why: the warm-up plus one
+    control step of the env defaults (sweep, scaling) and of the thesis configuration (training)."""
+    from sb3_tsc.env import EnvConfig
+    from sb3_tsc.runner.config import load_config
+
+    env = max((EnvConfig(), load_config(CONFIGS / "thesis.toml").env), key=lambda e: e.warmup_s + e.timing.control_step_s)
+    return env.warmup_s + env.timing.control_step_s, f"a {env.warmup_s:g} s warm-up and one {env.timing.control_step_s:g} s control step"
+
+
+def memory_episode_s() -> tuple[float, str]:
+    """The shortest episode of the memory section: its env samples resident memory every 1000
+    simulated s, and growth needs two samples."""
+    low, why = shortest_episode_s()
+    return max(low, 2000.0), "memory is sampled every 1000 simulated s and growth needs two samples"
+
+
+def episode_seconds(example: float, shortest: Callable[[], tuple[float, str]] = shortest_episode_s) -> Callable[[str], float]:
+    """argparse type: an episode length in simulated s, finite and at least ``shortest()``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number; give simulated seconds such as {example:g}") from None
+        if not math.isfinite(value):  # NaN passes every comparison; an infinite episode never ends
+            raise argparse.ArgumentTypeError(f"{text} is not a finite number; give simulated seconds such as {example:g}")
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"{text} is not positive; give simulated seconds such as {example:g}")
+        low, why = shortest()
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{text} s is too short ({why}); give at least {low:g} s, e.g. {example:g}")
+        return value
+
+    return parse
+
+
+def whole_number(low: int, high: int | None = None, hint: str = "") -> Callable[[str], int]:
+    """argparse type: a whole number from ``low`` to ``high`` (no upper bound when None); ``hint``
+    says what to give."""
+    hint = hint or (f"{low} or more" if high is None else f"{low} to {high}")
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a whole number; give {hint}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{text} is below {low}; give {hint}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{text} is above {high}; give {hint}")
+        return value
+
+    return parse
+
+
+def grid_side(text: str) -> int:
+    """argparse type: a side of the scaling section's square grids, within the built-in grid's limits."""
+    from sb3_tsc.scenario.grid import MAX_GRID_SIDE
+
+    return whole_number(1, MAX_GRID_SIDE, f"a grid side from 1 to {MAX_GRID_SIDE}")(text)
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The benchmark's options; every number is checked here, before any measurement runs."""
+    p = OneLineParser(prog="bench.py", description=__doc__.splitlines()[0])
+    p.add_argument("--seconds", type=episode_seconds(3600), default=3600.0, help="episode length of the modes section (default 3600)")
+    p.add_argument("--seed", type=whole_number(0, 2**32 - 1, f"a seed from 0 to {2**32 - 1}"), default=0)
     p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
-    p.add_argument("--scaling", type=int, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
-    p.add_argument("--scaling-seconds", type=float, default=1500.0, help="episode length of the scaling runs (default 1500)")
-    p.add_argument("--memory-seconds", type=float, default=20000.0, help="training episode with full buffers, and the env alone (default 20000: the thesis's)")
-    p.add_argument("--sweep-runs", type=int, default=4, help="runs in the sweep of the parallel section (default 4)")
-    p.add_argument("--sweep-seconds", type=float, default=1800.0, help="episode length of each sweep run (default 1800)")
-    p.add_argument("--train-episodes", type=int, default=2, help="training episodes for K = 1 vs 2 (default 2)")
-    p.add_argument("--train-seconds", type=float, default=1800.0, help="their length (default 1800)")
-    args = p.parse_args()
+    p.add_argument("--scaling", type=grid_side, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
+    p.add_argument(
+        "--scaling-seconds", type=episode_seconds(1500), default=1500.0, help="episode length of the scaling runs (default 1500)"
+    )
+    p.add_argument(
+        "--memory-seconds",
+        type=episode_seconds(20000, memory_episode_s),
+        default=20000.0,
+        help="training episode with full buffers, and the env alone (default 20000: the thesis's)",
+    )
+    p.add_argument(
+        "--sweep-runs", type=whole_number(1, hint="1 or more runs"), default=4, help="runs in the sweep of the parallel section (default 4)"
+    )
+    p.add_argument("--sweep-seconds", type=episode_seconds(1800), default=1800.0, help="episode length of each sweep run (default 1800)")
+    p.add_argument(
+        "--train-episodes", type=whole_number(1, hint="1 or more episodes"), default=2, help="training episodes for K = 1 vs 2 (default 2)"
+    )
+    p.add_argument("--train-seconds", type=episode_seconds(1800), default=1800.0, help="their length (default 1800)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = make_parser()
+    args = p.parse_args(argv)
+    if args.peer == "sumo-rl" and "modes" not in args.skip:
+        try:
+            peer_package()  # checked now: the modes section needs it only after its networks are built
+        except SystemExit as exc:
+            p.error(str(exc))
 
     import platform
 
     import libsumo
 
-    print(f"sb3-tsc benchmark: Python {platform.python_version()}, SUMO {libsumo.getVersion()[1]}")
+    print(f"sb3-tsc benchmark: Python {platform.python_version()}, {libsumo.getVersion()[1]}")
     started = time.perf_counter()
     if "modes" not in args.skip:
         with tempfile.TemporaryDirectory() as folder:

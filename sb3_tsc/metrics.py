@@ -48,16 +48,55 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def strict_json(data: Any) -> Any:
+    """``data`` as strict JSON values: numpy numbers and arrays as Python ones, paths as text, and
+    NaN and infinities as None (JSON has no such numbers; a reader takes null as "no value")."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: strict_json(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [strict_json(v) for v in data]
+    if hasattr(data, "dtype") and hasattr(data, "tolist"):  # a numpy number or array
+        return strict_json(data.tolist())
+    if isinstance(data, Path):
+        return str(data)
+    return data
+
+
+def json_text(data: Any, indent: int | None = 2) -> str:
+    """``data`` as strict JSON text (see :func:`strict_json`), ending in a newline.
+
+    Raises ``TypeError`` for a value JSON cannot hold."""
+    return json.dumps(strict_json(data), indent=indent, sort_keys=False, default=_unwritable, allow_nan=False) + "\n"
+
+
 def write_json(path: Path, data: Any) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=_jsonable) + "\n")
+    """Write ``data`` to ``path`` as strict JSON, atomically."""
+    atomic_write_text(path, json_text(data))
 
 
-def _jsonable(value: Any) -> Any:
-    if hasattr(value, "item"):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
+def _unwritable(value: Any) -> Any:
     raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def null_as_nan(data: Any) -> Any:
+    """``data`` read from a written summary with every null (a metric with no value) as NaN, the
+    way the toolkit holds a missing metric in memory."""
+    if data is None:
+        return float("nan")
+    if isinstance(data, dict):
+        return {k: null_as_nan(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [null_as_nan(v) for v in data]
+    return data
+
+
+def read_summary(path: Path) -> dict[str, Any]:
+    """A run's ``summary.json`` as :func:`EpisodeRecorder.summary` made it: missing metrics as NaN.
+
+    Summaries written before JSON was kept strict hold a bare ``NaN``; Python's reader takes it too."""
+    return null_as_nan(json.loads(Path(path).read_text()))
 
 
 def _nanmean(values: Iterable[float]) -> float:

@@ -20,10 +20,13 @@ COMPARISON_COLUMNS: list[tuple[str, str, str]] = [
 ]
 
 
+def _missing(value: Any) -> bool:
+    """No value: None (null in a summary read back from JSON) or NaN (in a summary in memory)."""
+    return value is None or (isinstance(value, float) and math.isnan(value))
+
+
 def _fmt(fmt: str, value: Any) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "n/a"
-    return fmt.format(value)
+    return "n/a" if _missing(value) else fmt.format(value)
 
 
 def comparison_markdown(summaries: list[dict[str, Any]]) -> str:
@@ -36,11 +39,12 @@ def comparison_markdown(summaries: list[dict[str, Any]]) -> str:
 
 
 def comparison_csv(summaries: list[dict[str, Any]]) -> str:
+    """A CSV table with one row per run summary, raw values; a missing value is an empty cell (as in ``metrics.csv``)."""
     buf = io.StringIO()
     writer = csv.writer(buf)
     writer.writerow([k for k, _l, _f in COMPARISON_COLUMNS])
     for s in summaries:
-        writer.writerow([s.get(k) for k, _l, _f in COMPARISON_COLUMNS])
+        writer.writerow(["" if _missing(s.get(k)) else s.get(k) for k, _l, _f in COMPARISON_COLUMNS])
     return buf.getvalue()
 
 

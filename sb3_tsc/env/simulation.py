@@ -13,7 +13,6 @@ import itertools
 import os
 import sys
 import weakref
-from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError, ScenarioError
@@ -74,33 +73,53 @@ class Simulation:
                 )
             import libsumo
 
-            try:
-                libsumo.start([binary, *args])
-            except Exception as exc:  # libsumo raises TraCIException with SUMO's own message
-                raise ScenarioError(f"SUMO could not start: {_one_line(exc)}") from None
+            # SUMO runs in this process and prints why it refuses an option to the stderr file
+            # descriptor, raising only "Process Error": hold that output to quote it
+            with _HeldStderr() as held:
+                try:
+                    libsumo.start([binary, *args])
+                    failure = None
+                except Exception as exc:  # libsumo's TraCIException
+                    failure = exc
+            if failure is not None:
+                raise ScenarioError(f"SUMO could not start: {_reason(held.text, failure)}") from None
+            held.replay()  # SUMO's warnings, as the user would have seen them
             self.api = libsumo
             _libsumo_owner = weakref.ref(self)
         else:
-            import contextlib
-            import io
-            import tempfile
-
-            import traci
-
-            self._label = f"sb3_tsc_{next(_labels)}"
-            # SUMO runs in its own process: its error goes to its stderr, so keep a copy to quote
-            # (and keep TraCI's connection retries off the user's screen)
-            with tempfile.TemporaryDirectory(prefix="sb3_tsc_sumo_") as folder:
-                error_log = Path(folder) / "errors.txt"
-                logged = args if "--error-log" in args else [*args, "--error-log", str(error_log)]
-                try:
-                    with contextlib.redirect_stdout(io.StringIO()):
-                        traci.start([binary, *logged], label=self._label)
-                except Exception as exc:
-                    cause = _sumo_error(error_log, wait_s=2.0) or _one_line(exc)
-                    raise ScenarioError(f"SUMO could not start: {cause}") from None
-            self.api = traci.getConnection(self._label)
+            self.api = self._start_traci([binary, *args])
         return self.api
+
+    def _start_traci(self, command: list[str]) -> Any:
+        """Start SUMO as a child process and connect to it; its stderr is held until it listens,
+        so a refusal is quoted in one line, then relayed as before."""
+        import contextlib
+        import io
+        import subprocess
+
+        import traci
+        from sumolib.miscutils import getFreeSocketPort
+
+        self._label = f"sb3_tsc_{next(_labels)}"
+        for attempt in range(PORT_ATTEMPTS):
+            port = getFreeSocketPort()
+            process = subprocess.Popen([*command, "--remote-port", str(port)], stderr=subprocess.PIPE)
+            relay = _StderrRelay(process.stderr)
+            try:
+                with contextlib.redirect_stdout(io.StringIO()):  # TraCI prints its connection retries
+                    traci.init(port, label=self._label, proc=process)
+            except Exception as exc:  # TraCIException (SUMO quit), FatalTraCIError (it never listened)
+                if process.poll() is None:
+                    process.kill()
+                process.wait()
+                relay.finish(timeout_s=5.0)
+                reason = _reason("".join(relay.held), exc)
+                if "Address already in use" in reason and attempt + 1 < PORT_ATTEMPTS:
+                    continue  # another process took the free port first: try another one
+                raise ScenarioError(f"SUMO could not start: {reason}") from None
+            relay.release()
+            return traci.getConnection(self._label)
+        raise AssertionError("unreachable")  # the last attempt returns or raises
 
     def close(self) -> None:
         """Stop the simulation (safe to call twice)."""
@@ -122,19 +141,100 @@ class Simulation:
             pass
 
 
-def _sumo_error(error_log: Path, wait_s: float = 0.0) -> str | None:
-    """SUMO's own error lines from its ``--error-log``, as one line (None if it wrote none);
-    waits up to ``wait_s`` for SUMO, which may still be quitting, to write them."""
-    import time
+PORT_ATTEMPTS = 3
+# what libsumo and TraCI say when SUMO quit: SUMO's own lines say why
+GENERIC_FAILURES = ("Process Error", "TraCI server already finished", "Connection closed by SUMO.")
 
-    deadline = time.monotonic() + wait_s
-    while not (error_log.is_file() and "Error:" in error_log.read_text(errors="replace")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    if not error_log.is_file():
-        return None
-    lines = [line.strip() for line in error_log.read_text(errors="replace").splitlines()]
-    errors = [line.removeprefix("Error: ") for line in lines if line.startswith("Error:")]
-    return " ".join(errors) or None
+
+def _reason(stderr_text: str, exc: BaseException) -> str:
+    """Why SUMO did not start, in one line: the ``Error:`` lines it printed, then the exception's
+    text unless that says nothing more."""
+    errors = [line.strip().removeprefix("Error:").strip() for line in stderr_text.splitlines() if line.strip().startswith("Error:")]
+    said = " ".join(e for e in errors if e)
+    text = _one_line(exc)
+    if said and (text in GENERIC_FAILURES or text in said):
+        return said
+    return f"{said} {text}" if said else text
+
+
+class _HeldStderr:
+    """Holds what this process writes to its stderr file descriptor (C++ code included) while
+    the ``with`` block runs; ``text`` has it afterwards, :meth:`replay` writes it out."""
+
+    def __enter__(self) -> "_HeldStderr":
+        self.text = ""
+        self._saved: int | None = None
+        try:
+            sys.stderr.flush()
+            saved = os.dup(2)
+        except (OSError, ValueError, AttributeError):  # no stderr descriptor: nothing to hold
+            return self
+        import tempfile
+
+        self._file = tempfile.TemporaryFile()
+        os.dup2(self._file.fileno(), 2)
+        self._saved = saved
+        return self
+
+    def __exit__(self, *exc_info: Any) -> None:
+        if self._saved is None:
+            return
+        try:
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            pass
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
+        self._file.seek(0)
+        self.text = self._file.read().decode(errors="replace")
+        self._file.close()
+
+    def replay(self) -> None:
+        if self.text:
+            os.write(2, self.text.encode())
+
+
+class _StderrRelay:
+    """Reads a child's stderr on a thread: holds its lines until :meth:`release`, then passes
+    them on to this process's stderr (always draining it, so SUMO never blocks on a full pipe)."""
+
+    def __init__(self, stream: Any) -> None:
+        import threading
+
+        self.held: list[str] = []
+        self._released = False
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream: Any) -> None:
+        for raw in iter(stream.readline, b""):
+            line = raw.decode(errors="replace")
+            with self._lock:
+                if not self._released:
+                    self.held.append(line)
+                    continue
+            _write_stderr(line)
+        stream.close()
+
+    def release(self) -> None:
+        with self._lock:
+            self._released = True
+            held, self.held = self.held, []
+        for line in held:
+            _write_stderr(line)
+
+    def finish(self, timeout_s: float) -> None:
+        """Wait for the child's stderr to close (it has quit), up to ``timeout_s``."""
+        self._thread.join(timeout_s)
+
+
+def _write_stderr(text: str) -> None:
+    try:
+        sys.stderr.write(text)
+        sys.stderr.flush()
+    except (OSError, ValueError):  # stderr closed (e.g. at exit): drop the line, keep draining
+        pass
 
 
 def _one_line(exc: BaseException) -> str:

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
 from sb3_tsc.runner.config import EvalConfig
@@ -29,11 +31,20 @@ def compare_controllers(
         Scenario, episode and seed shared by every run (same demand draw: same seed); its
         ``controller`` is replaced by each of ``controllers``.
     controllers:
-        Controller names.
+        Controller names, each once (each run is written to ``out_dir/<name>/``).
     out_dir:
         Parent folder of the runs.
+
+    Raises :class:`~sb3_tsc.errors.ConfigError`, before anything runs or is written, for an unknown
+    name, a name given twice, or no name at all.
     """
-    runs = [replace(config, controller=name, label=None) for name in controllers]  # each name is checked before any run
+    if not controllers:
+        raise ConfigError("no controllers to compare; name at least one, e.g. --controllers max-pressure fixed-time")
+    runs = [replace(config, controller=name, label=None) for name in controllers]  # an unknown name fails here
+    repeated = [f"{name} is named {'twice' if n == 2 else f'{n} times'}" for name, n in Counter(controllers).items() if n > 1]
+    if repeated:
+        # one folder per name: a second run of a name would find the first one's finished folder
+        raise ConfigError(f"{', '.join(repeated)} in --controllers; name each controller once")
     with run_folder(out_dir, "comparison", overwrite) as out:
         return _compare(config, runs, out, progress, overwrite, echo)
 

@@ -10,7 +10,9 @@ from typing import Any
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
-from sb3_tsc.scenario.inputs import FileScenario, GridScenario, sumocfg_times
+from sb3_tsc.scenario.departures import last_departure_s
+from sb3_tsc.scenario.inputs import FileScenario, GridScenario
+from sb3_tsc.scenario.sumocfg import sumocfg_route_files, sumocfg_times
 from sb3_tsc.scenario.randomisation import RealityRanges
 from sb3_tsc.scenario.reality import RealityConfig
 
@@ -81,12 +83,23 @@ class ScenarioConfig:
     def uses_files(self) -> bool:
         return bool(self.net or self.sumocfg)
 
-    def horizon_s(self) -> float | None:
-        """Simulated seconds from the ``.sumocfg``'s begin to its end (None without both)."""
-        if not self.sumocfg:
+    def horizon(self) -> tuple[float, str] | None:
+        """The episode length the scenario's own files give, with where it comes from: the
+        ``.sumocfg``'s begin to end, else the route files' last departure (None: the built-in grid,
+        or files that give no time).
+        """
+        if not self.uses_files:
             return None
-        begin, end = sumocfg_times(self.sumocfg)
-        return None if end is None else end - begin
+        begin = 0.0
+        if self.sumocfg:
+            begin, end = sumocfg_times(self.sumocfg)
+            if end is not None:
+                return end - begin, "the .sumocfg's begin to end"
+        routes = [*self.routes, *(sumocfg_route_files(self.sumocfg) if self.sumocfg else [])]
+        last = last_departure_s(routes)
+        if last is None or last <= begin:
+            return None
+        return last - begin, "until the routes' last departure"
 
     def build(self) -> GridScenario | FileScenario:
         """The scenario object (files are checked here)."""

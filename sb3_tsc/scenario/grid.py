@@ -22,6 +22,10 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.sumo_tools import run_tool
 
 
+MAX_GRID_SIDE = 30
+"""Most rows (and columns) of the built-in grid."""
+
+
 @dataclass(frozen=True)
 class GridSpec:
     """Geometry of a Manhattan grid.
@@ -47,6 +51,12 @@ class GridSpec:
     def __post_init__(self) -> None:
         if self.rows < 1 or self.cols < 1:
             raise ConfigError(f"grid size {self.rows}x{self.cols} is invalid; rows and cols must be >= 1")
+        if max(self.rows, self.cols) > MAX_GRID_SIDE:
+            # each light is an agent with its own learner: beyond this a run takes hours per episode
+            raise ConfigError(
+                f"grid size {self.rows}x{self.cols} is above the built-in grid's {MAX_GRID_SIDE}x{MAX_GRID_SIDE}; "
+                "give fewer --rows/--cols, or build a larger network with SUMO's netgenerate and pass --net"
+            )
         if self.block_m <= 0 or self.speed_limit_kmh <= 0:
             raise ConfigError("grid block_m and speed_limit_kmh must be positive")
         if self.lanes < 1:

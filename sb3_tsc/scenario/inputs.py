@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -12,6 +11,7 @@ from sb3_tsc.scenario.grid import GridSpec, build_grid
 from sb3_tsc.scenario.randomisation import RealityRanges
 from sb3_tsc.scenario.reality import RealityConfig
 from sb3_tsc.scenario.reality_files import perturb_route_files
+from sb3_tsc.scenario.sumocfg import cfg_file, cfg_files, cfg_scale, sumocfg_times
 from sb3_tsc.sumo_tools import check_sumo_xml
 
 
@@ -35,7 +35,7 @@ class SumoInputs:
             if self.replaces_cfg_routes:  # an -r on the command line replaces the configuration's list
                 args += ["-r", ",".join(str(p) for p in self.route_files)]
             if additional:  # an -a on the command line replaces the configuration's own list
-                additional = [str(p) for p in _cfg_values(self.sumocfg, "additional-files")] + additional
+                additional = [str(p) for p in cfg_files(self.sumocfg, "additional-files")] + additional
         else:
             args = ["-n", str(self.net_file)]
             if self.route_files:
@@ -147,8 +147,9 @@ class FileScenario:
         if self.sumocfg is not None:
             cfg = Path(self.sumocfg)
             check_sumo_xml(cfg, ("configuration", "sumoConfiguration"), "SUMO configuration")
+            sumocfg_times(cfg)  # the whole file parses and its times are usable, before SUMO is started
             if self.net_file is None:
-                self.net_file = _cfg_value(cfg, "net-file")
+                self.net_file = cfg_file(cfg, "net-file")
                 if self.net_file is None:
                     raise ScenarioError(f"configuration '{cfg}' names no net-file; add one or pass --net")
         if self.net_file is None:
@@ -169,13 +170,13 @@ class FileScenario:
         cfg = inputs.sumocfg
         if self.reality.changes_drivers or self.reality.changes_od_weights:
             # with a configuration, SUMO loads its route files (and not --routes given beside it)
-            routes = _cfg_values(cfg, "route-files") if cfg is not None else inputs.route_files
-            additional = _cfg_values(cfg, "additional-files") if cfg is not None else []
+            routes = cfg_files(cfg, "route-files") if cfg is not None else inputs.route_files
+            additional = cfg_files(cfg, "additional-files") if cfg is not None else []
             inputs.route_files = perturb_route_files(self.reality, routes, Path(folder), additional)
             inputs.replaces_cfg_routes = cfg is not None and bool(routes)
         if self.reality.demand_level != 1.0:
             # --scale on the command line replaces the configuration's own, so the two multiply
-            own = _cfg_scale(cfg) if cfg is not None else 1.0
+            own = cfg_scale(cfg) if cfg is not None else 1.0
             inputs.extra_args += ["--scale", repr(own * self.reality.demand_level)]
         return inputs
 
@@ -197,55 +198,3 @@ def _randomise_description(randomise: RealityRanges | None) -> dict:
 def _reality_description(reality: RealityConfig | None) -> dict:
     """``{"reality": ...}`` when it changes something (a run without one describes itself as before)."""
     return {} if reality is None or reality.is_identity else {"reality": reality.describe()}
-
-
-def sumocfg_times(cfg: str | Path) -> tuple[float, float | None]:
-    """``(begin, end)`` of a SUMO configuration in seconds (begin 0 and end None when not set).
-
-    Times may be seconds or ``[d:]h:m:s``, as SUMO reads them.
-    """
-    found: dict[str, float] = {}
-    for elem in ET.parse(cfg).getroot().iter():
-        if elem.tag in ("begin", "end") and elem.get("value"):
-            text = elem.get("value").strip()
-            try:
-                parts = [float(x) for x in text.split(":")]
-            except ValueError:
-                raise ScenarioError(f"configuration '{cfg}': {elem.tag} '{text}' is not a time; give seconds or h:m:s") from None
-            seconds = 0.0
-            for part, unit in zip(reversed(parts), (1.0, 60.0, 3600.0, 86400.0)):
-                seconds += part * unit
-            found[elem.tag] = seconds
-    return found.get("begin", 0.0), found.get("end")
-
-
-def _cfg_values(cfg: Path, key: str) -> list[Path]:
-    """The files a SUMO configuration lists under ``key``, relative paths resolved from its folder."""
-    root = ET.parse(cfg).getroot()
-    for elem in root.iter(key):
-        value = elem.get("value")
-        if value:
-            paths = [Path(v.strip()) for v in value.split(",") if v.strip()]
-            return [p if p.is_absolute() else (cfg.parent / p) for p in paths]
-    return []
-
-
-def _cfg_value_text(cfg: Path, key: str) -> str | None:
-    """The ``value`` a SUMO configuration gives option ``key`` (None when it gives none)."""
-    for elem in ET.parse(cfg).getroot().iter(key):
-        if elem.get("value"):
-            return elem.get("value").strip()
-    return None
-
-
-def _cfg_scale(cfg: Path) -> float:
-    text = _cfg_value_text(cfg, "scale") or "1"
-    try:
-        return float(text)
-    except ValueError:
-        raise ScenarioError(f"configuration '{cfg}': scale '{text}' is not a number; give a factor such as 1") from None
-
-
-def _cfg_value(cfg: Path, key: str) -> Path | None:
-    paths = _cfg_values(cfg, key)
-    return paths[0] if paths else None

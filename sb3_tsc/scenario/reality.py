@@ -123,8 +123,8 @@ class RealityConfig:
             raise ConfigError(f"reality setting driver_spread={self.driver_spread} is outside [0, 1); give a relative spread such as 0.2 (1 or more would draw non-positive times)")
         if self.driver_spread > 0 and not self.driver_values():
             raise ConfigError(f"reality setting driver_spread={self.driver_spread} spreads the given driver parameters, but none is given; set e.g. tau_s = 1.0 (SUMO's default) or driver_spread = 0")
-        if self.driver_types < 1:
-            raise ConfigError(f"reality setting driver_types={self.driver_types} is below 1; give the number of driver types to draw, e.g. 10")
+        if not 1 <= self.driver_types <= 1000:
+            raise ConfigError(f"reality setting driver_types={self.driver_types} is outside 1..1000; give the number of driver types to draw, e.g. 10")
         if self.time_profile is not None and self.time_profile not in TIME_PROFILES:
             raise ConfigError(f"unknown reality time_profile '{self.time_profile}'; choose one of {', '.join(TIME_PROFILES)}, or leave it out")
         if not 0.0 <= self.miss_rate < 1.0:

@@ -1,0 +1,121 @@
+"""experiments/bench.py's options: every number is checked when parsed, in one line (exit code 2),
+before any measurement runs."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.util
+import io
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "experiments" / "bench.py"
+
+
+def load_bench():
+    spec = importlib.util.spec_from_file_location("bench_under_test", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def parser() -> argparse.ArgumentParser:
+    return load_bench().make_parser()
+
+
+def parse_failure(parser: argparse.ArgumentParser, argv: list[str]) -> tuple[int, str]:
+    """Exit code and stderr of a parse that must fail."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), pytest.raises(SystemExit) as exc:
+        parser.parse_args(argv)
+    return exc.value.code, err.getvalue()
+
+
+# the thesis configuration warms up 300 s before one 5 s control step; the memory section samples
+# every 1000 simulated s and needs two samples
+BAD = [
+    (["--seconds", "nan"], "argument --seconds: nan is not a finite number"),
+    (["--seconds", "-1"], "argument --seconds: -1 is not positive"),
+    (["--seconds", "0"], "argument --seconds: 0 is not positive"),
+    (["--seconds", "304"], "304 s is too short (a 300 s warm-up and one 5 s control step); give at least 305 s"),
+    (["--seconds", "soon"], "'soon' is not a number"),
+    (["--scaling", "0"], "argument --scaling: 0 is below 1; give a grid side from 1 to 30"),
+    (["--scaling", "2", "31"], "argument --scaling: 31 is above 30"),
+    (["--scaling", "2.5"], "'2.5' is not a whole number"),
+    (["--sweep-runs", "-1"], "argument --sweep-runs: -1 is below 1; give 1 or more runs"),
+    (["--sweep-runs", "0"], "argument --sweep-runs: 0 is below 1"),
+    (["--memory-seconds", "inf"], "argument --memory-seconds: inf is not a finite number"),
+    (["--memory-seconds", "1999"], "give at least 2000 s"),
+    (["--train-episodes", "0"], "argument --train-episodes: 0 is below 1; give 1 or more episodes"),
+    (["--train-seconds=-inf"], "argument --train-seconds: -inf is not a finite number"),  # "-inf" alone reads as an option
+    (["--train-seconds", "1e999"], "argument --train-seconds: 1e999 is not a finite number"),
+    (["--sweep-seconds", "nan"], "argument --sweep-seconds: nan is not a finite number"),
+    (["--sweep-seconds", "100"], "give at least 305 s"),
+    (["--scaling-seconds", "0"], "argument --scaling-seconds: 0 is not positive"),
+    (["--seed", "-1"], "argument --seed: -1 is below 0"),
+    (["--seed", str(2**32)], f"argument --seed: {2**32} is above {2**32 - 1}"),
+    (["--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
+    (["--skip", "everything"], "invalid choice: 'everything'"),
+]
+
+
+@pytest.mark.parametrize("argv,message", BAD)
+def test_a_bad_number_fails_when_parsed_in_one_line(parser, argv, message):
+    code, stderr = parse_failure(parser, argv)
+    lines = stderr.strip().splitlines()
+    assert code == 2 and len(lines) == 1, stderr
+    assert lines[0].startswith("bench.py: error: ") and message in lines[0], stderr
+
+
+def test_every_numeric_option_refuses_nan_inf_and_negatives(parser):
+    """No numeric option is left unchecked: each refuses NaN, infinity and -1."""
+    numeric = [a for a in parser._actions if a.option_strings and isinstance(a.default, (int, float, list)) and not isinstance(a.default, bool) and a.choices is None]
+    names = {a.option_strings[0] for a in numeric}
+    assert names == {"--seconds", "--seed", "--scaling", "--scaling-seconds", "--memory-seconds", "--sweep-runs", "--sweep-seconds", "--train-episodes", "--train-seconds"}
+    for action in numeric:
+        for text in ("nan", "inf", "-1"):
+            code, stderr = parse_failure(parser, [action.option_strings[0], text])
+            assert code == 2 and len(stderr.strip().splitlines()) == 1, (action.option_strings[0], text, stderr)
+
+
+def test_the_defaults_and_the_shortest_values_parse(parser):
+    args = parser.parse_args([])
+    assert (args.seconds, args.seed, args.scaling, args.scaling_seconds, args.memory_seconds) == (3600.0, 0, [2, 4, 8, 12], 1500.0, 20000.0)
+    assert (args.sweep_runs, args.sweep_seconds, args.train_episodes, args.train_seconds) == (4, 1800.0, 2, 1800.0)
+    shortest = parser.parse_args(
+        ["--seconds", "305", "--scaling", "1", "30", "--scaling-seconds", "305", "--memory-seconds", "2000", "--sweep-runs", "1",
+         "--sweep-seconds", "305", "--train-episodes", "1", "--train-seconds", "305", "--seed", str(2**32 - 1)]
+    )  # fmt: skip
+    assert shortest.scaling == [1, 30] and shortest.memory_seconds == 2000.0 and shortest.seed == 2**32 - 1
+    assert parser.parse_args(["--scaling"]).scaling == []  # no sizes: the section is left out
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--seconds", "nan"], "--seconds: nan is not a finite number"),
+        (["--train-episodes", "0"], "--train-episodes: 0 is below 1"),
+        (["--scaling", "0"], "--scaling: 0 is below 1"),
+    ],
+)
+def test_the_script_stops_before_any_work(argv, message):
+    proc = subprocess.run([sys.executable, str(BENCH), *argv], capture_output=True, text=True, timeout=120)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""  # not even the header: nothing was measured
+
+
+def test_a_missing_peer_is_one_line_before_any_work():
+    if importlib.util.find_spec("sumo_rl") is not None:
+        pytest.skip("the peer is installed here")
+    proc = subprocess.run([sys.executable, str(BENCH), "--peer", "sumo-rl"], capture_output=True, text=True, timeout=120)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "--peer sumo-rl needs the peer installed" in lines[0], proc.stderr
+    assert proc.stdout == ""
