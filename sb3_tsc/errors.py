@@ -72,9 +72,20 @@ def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not a list; write e.g. {f.name} = {list(f.default) if isinstance(f.default, tuple) else []!r}")
         elif "int" in kinds and "float" not in kinds:
             if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise ConfigError(f"{where} setting {f.name}={value!r} is not a whole number; write e.g. {f.name} = {f.default!r}")
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a whole number; write e.g. {f.name} = {_example(f, 1)}")
         elif "float" in kinds:
             if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                raise ConfigError(f"{where} setting {f.name}={value!r} is not a number; write e.g. {f.name} = {f.default!r}")
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a number; write e.g. {f.name} = {_example(f, 1.0)}")
             if math.isnan(value) or (math.isinf(value) and f.name not in infinite_ok):
-                raise ConfigError(f"{where} setting {f.name}={value!r} is not a finite number; give a number such as {f.default!r}")
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a finite number; give a number such as {_example(f, 1.0)}")
+
+
+def _example(f, fallback: float) -> str:
+    """A value to show for the dataclass field ``f``: its default where that is a finite number, else ``fallback``."""
+    import math
+    import numbers
+
+    default = f.default
+    if isinstance(default, numbers.Real) and not isinstance(default, bool) and math.isfinite(default):
+        return repr(default)
+    return repr(fallback)

@@ -105,6 +105,8 @@ BAD_INPUTS = [
     (["frobnicate"], "invalid choice"),
     (["reproduce", "testing", "--address", "auto"], "--address is for --executor ray"),
     (["reproduce", "testing", "--executor", "slurm"], "invalid choice"),
+    (["evaluate", "--rows", "1000"], "is above the built-in grid's 30x30"),
+    (["evaluate", "--control-step-s", "2.5", "--yellow-s", "1"], "is not a whole number of SUMO's 1 s steps"),
 ]
 
 
@@ -278,7 +280,7 @@ def test_every_option_has_help():
 
 
 def test_resume_refuses_the_training_options_it_would_ignore(tmp_path):
-    for option in (["--scheme", "idql"], ["--sim-workers", "2"], ["--seed", "3"], ["--self-weight", "4"]):
+    for option in (["--scheme", "idql"], ["--sim-workers", "2"], ["--seed", "3"], ["--self-weight", "4"], ["--seconds", "600"], ["--yellow-s", "2"]):
         proc = run_cli("train", "--resume", str(tmp_path / "run"), *option)
         lines = proc.stderr.strip().splitlines()
         assert proc.returncode == 2 and len(lines) == 1 and f"drop {option[0]}" in lines[0], proc.stderr
@@ -286,7 +288,9 @@ def test_resume_refuses_the_training_options_it_would_ignore(tmp_path):
 
 def test_help_gives_the_defaults_a_command_uses():
     text = " ".join(run_cli("train", "--help").stdout.split())
-    assert "(default from the config: train)" in text and "(default from the config: 20000)" in text
+    assert "(default from --config; thesis.toml: train)" in text and "(default from --config; thesis.toml: 20000)" in text
+    # the default configuration's own values, not the dataclass defaults it overrides
+    assert "thesis.toml: 5; 0 never" in text and "your own network (--net/--sumocfg)" in " ".join(run_cli("--help").stdout.split())
     assert "--overwrite" not in text  # trainings are continued, never replaced
 
 

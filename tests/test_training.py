@@ -83,6 +83,12 @@ def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_conf
     assert summary["controller"] == scheme and summary["control_steps"] == 40
     assert config["env"]["timing"]["max_green_s"] == 40.0 and config["trained_episodes"] == 2
     assert config["scenario"]["demand"] == "test"
+    assert f"tensorboard --logdir {run}" in proc.stdout  # the run's own folder: its tb/ and nothing else
+
+    if mode == "independent" and scheme == "idql":  # a checkpoint with a learner file gone says so
+        (run / "checkpoints" / "episode-0002" / "learners" / "X23.zip").unlink()
+        ev = cli("evaluate", "--checkpoint", str(run), "--seconds", "400", "--out", str(tmp_path / "eval2"), "--no-progress")
+        assert ev.returncode == 2 and "lacks the learner file(s) learners/X23.zip" in ev.stderr, ev.stderr
 
 
 # A 2-episode S2R2L training as the code wrote it before its runner was reorganised (SUMO 1.28.0,

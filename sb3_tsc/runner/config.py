@@ -72,7 +72,7 @@ class TrainConfig:
         Every this many training episodes, a greedy episode of the learners on the train demand
         with the run's validation seed (never the test demand): its network delay, trip delay,
         queue and throughput go to ``episodes.csv`` (``val_*``) and TensorBoard (``validation/*``),
-        and the learners of the lowest validation trip delay are kept in ``checkpoints/best/``.
+        and the learners of the lowest validation trip delay are kept in ``best/`` in the run folder.
         0 (default) never validates.
     scenario:
         What to train on when it is not the built-in grid with ``train_demand``: your own SUMO
@@ -125,6 +125,8 @@ class TrainConfig:
             raise ConfigError(f"reward_scale={self.reward_scale} must be positive")
         if self.sim_workers < 1:
             raise ConfigError(f"sim_workers={self.sim_workers} must be at least 1")
+        if not 1 <= self.torch_threads <= 256:
+            raise ConfigError(f"torch_threads={self.torch_threads} is outside 1..256; give the number of threads torch may use (1 is fastest for small networks)")
         if self.validation_every < 0:
             raise ConfigError(f"validation_every={self.validation_every} is negative; give 0 (never) or a number of episodes")
         if self.sim_workers > 1:
@@ -136,6 +138,11 @@ class TrainConfig:
                 raise ConfigError("sim_workers > 1 needs prioritized replay (per.enabled = true) to keep one replay stream per worker")
         if not self.self_weight >= 0:
             raise ConfigError(f"self_weight={self.self_weight} is invalid; give a non-negative weight (thesis: 2)")
+
+    @property
+    def label(self) -> str:
+        """How the run's learners are named in tables: the scheme, and the algorithm unless DQN."""
+        return self.scheme if self.algorithm == "dqn" else f"{self.scheme}-{self.algorithm}"
 
     @property
     def control_steps_per_episode(self) -> int:
@@ -333,11 +340,11 @@ class EvalConfig:
             Changes to the training environment (e.g. ``{"episode_s": 4000, "seed": 11}``); the
             seed defaults to the training run's.
         label:
-            Default: the scheme.
+            Default: the scheme, with the algorithm beside it for other learners than DQN (``s2r2l-ppo``).
         """
         scenario = scenario or train.evaluation_scenario(demand)
         env_config = EnvConfig.from_dict(merged({**train.env.to_dict(), "seed": train.seed}, env or {}))
-        return cls(env=env_config, scenario=scenario, checkpoint=str(checkpoint), label=label or train.scheme, record_activations=record_activations)
+        return cls(env=env_config, scenario=scenario, checkpoint=str(checkpoint), label=label or train.label, record_activations=record_activations)
 
     def to_dict(self) -> dict[str, Any]:
         return nested_to_dict(self, ("env", "scenario"))
