@@ -1,7 +1,7 @@
 """The layout's rules, read from the source: imports point down the data flow, no circles, no
 private names across modules, and modules and functions short enough to read.
 
-scenario -> SUMO -> env -> scheme wrapper -> learners -> runner -> results (README, "Layout").
+scenario -> SUMO -> env -> scheme wrapper -> learners -> runner -> results (docs/layout.md).
 """
 
 from __future__ import annotations
