@@ -80,16 +80,22 @@ class NetworkProbe:
         self.zones_of_lane = {lane: tuple(z) for lane, z in zones.items()}
         self.api = None
         self._anchor: str | None = None
+        self._start_s = 0.0
 
     def attach(self, api) -> None:
         """Subscribe on a freshly started simulation."""
         self.api = api
         self._anchor = api.junction.getIDList()[0]
+        self._start_s = api.simulation.getTime()
         # a context subscription with a radius larger than any network returns every vehicle
         api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, _VEHICLE_VARS)
 
     def vehicles(self) -> dict[str, dict[int, object]]:
         """The subscription's results: every vehicle's lane, position, speed, waiting and fuel."""
+        if self.api.simulation.getTime() <= self._start_s:
+            # no vehicle is inserted before the first step, and libsumo still holds the results of
+            # the previous simulation in this process until then
+            return {}
         return self.api.junction.getContextSubscriptionResults(self._anchor) or {}
 
     def read(self) -> Snapshot:
