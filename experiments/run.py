@@ -8,7 +8,7 @@
     python experiments/run.py compare --controllers max-pressure fixed-time
 
 The script parses arguments, builds one configuration and calls the runner; no algorithm lives
-here. Bad input prints one line naming the problem and exits with code 2. (About 390 lines: the
+here. Bad input prints one line naming the problem and exits with code 2. (About 520 lines: the
 whole command line, five commands and their options, reads best in one file.)
 """
 
@@ -22,6 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env import EnvConfig, SignalTiming
+from sb3_tsc.env.actions import ACTIONS
+from sb3_tsc.env.actions import SYNONYMS as ACTION_SYNONYMS
+from sb3_tsc.env.observations import OBSERVATIONS
+from sb3_tsc.env.rewards import REWARDS
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner.config import DEFAULT_COMPARE_SECONDS, EvalConfig, ScenarioConfig, TrainConfig, load_config
 
@@ -240,7 +244,7 @@ def _train_config(args: argparse.Namespace) -> TrainConfig:
 
     options = {k: v for k, v in _scenario_options(args).items() if k not in ("rows", "cols", "demand")}
     scenario = ScenarioConfig(**options) if options else None
-    env = _env_changes(args)
+    env = {**_env_changes(args), **_given(observation=args.observation, reward=args.reward, actions=args.actions)}
     horizon = _scenario_horizon(scenario, args) if scenario is not None else None
     if horizon is not None:
         env["episode_s"] = horizon
@@ -406,6 +410,13 @@ def _never_learning(runs: list, out: Path) -> int:
     return idle
 
 
+def _add_mdp_args(p: argparse.ArgumentParser) -> None:
+    m = p.add_argument_group("MDP (saved with the run; evaluate --checkpoint and --resume use the run's)")
+    m.add_argument("--observation", help=f"what agents observe: {', '.join(OBSERVATIONS)} (default from --config; thesis.toml: {TRAIN.env.observation})")
+    m.add_argument("--reward", help=f"what agents are rewarded for: {', '.join(REWARDS)} (default from --config; thesis.toml: {TRAIN.env.reward})")
+    m.add_argument("--actions", help=f"what agents choose: {', '.join([*ACTIONS, *ACTION_SYNONYMS])} (one per green phase of the light's program; default {TRAIN.env.actions})")
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="run.py", description="sb3-tsc: traffic-signal control on SUMO", epilog="Errors are one line (exit code 2); add --debug anywhere for the full traceback.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -431,6 +442,7 @@ def make_parser() -> argparse.ArgumentParser:
         metavar="K",
         help=f"a greedy validation episode on the train demand every K episodes, the best learners kept in best/ (default from --config; thesis.toml: {TRAIN.validation_every}; 0 never)",
     )
+    _add_mdp_args(tr)
     tr.add_argument("--randomise", metavar="TOML", help="domain randomisation: a TOML file of reality ranges, e.g. tau_s = [0.8, 1.6]; each training episode draws its own")
     tr.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last complete episode")
     _add_episode_args(tr, default_seconds=f"from --config; thesis.toml: {TRAIN.env.episode_s:g}", default_demand=f"from --config; thesis.toml: {TRAIN.train_demand}", overwrite=False)

@@ -5,9 +5,15 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from sb3_tsc.env.actions import action_set_name
+from sb3_tsc.env.observations import check_observation
+from sb3_tsc.env.rewards import check_reward
 from sb3_tsc.env.sensing import SensingNoise
 from sb3_tsc.env.signals import SignalTiming
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
+
+
+MDP_DEFAULTS = {"observation": "thesis", "reward": "thesis", "actions": "stages"}
 
 
 @dataclass(frozen=True)
@@ -57,6 +63,9 @@ class EnvConfig:
         The thesis grid's program has 3 s yellow, the thesis's.
     sumo_args:
         Extra SUMO command-line options.
+    observation, reward, actions:
+        The MDP's parts by name (:mod:`~sb3_tsc.env.observations`, :mod:`~sb3_tsc.env.rewards`,
+        :mod:`~sb3_tsc.env.actions`); the thesis's by default.
     sensing:
         Imperfect detectors: missed vehicles and count noise in what the env reads from the
         sensed lanes (observations, rewards, the queues and turning counts controllers read),
@@ -79,6 +88,9 @@ class EnvConfig:
     clearance_from_program: bool = True
     sumo_args: tuple[str, ...] = ()
     sensing: SensingNoise | None = None
+    observation: str = "thesis"
+    reward: str = "thesis"
+    actions: str = "stages"
 
     def __post_init__(self) -> None:
         check_setting_types(self, "env")
@@ -103,6 +115,9 @@ class EnvConfig:
             raise ConfigError(f"max_depart_delay_s={self.max_depart_delay_s} is negative; give seconds >= 0 or None")
         if self.fuel_density_g_per_l <= 0:
             raise ConfigError("fuel_density_g_per_l must be positive")
+        check_observation(self.observation)
+        check_reward(self.reward)
+        object.__setattr__(self, "actions", action_set_name(self.actions))
         if self.gui and self.backend == "libsumo":
             object.__setattr__(self, "backend", "traci")
 
@@ -113,6 +128,9 @@ class EnvConfig:
             del d["sensing"]  # a run with perfect detectors saves the configuration it always saved
         else:
             d["sensing"] = self.sensing.to_dict()
+        for name, default in MDP_DEFAULTS.items():
+            if d[name] == default:  # a run with the thesis's MDP saves the configuration it always saved
+                del d[name]
         return d
 
     @classmethod

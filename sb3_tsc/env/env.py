@@ -5,17 +5,12 @@ Data flow per control step: the agents' stage requests go through the timing rul
 switches, then :class:`~sb3_tsc.env.measurement.NetworkProbe` reads the sensors and the env turns
 the reading into observations, rewards and network metrics.
 
-Observation of agent i (thesis 4.1.1), ``2 |lanes| + |stages| + 1`` values in [0, 1]:
-for each incoming lane, occupancy ratio ``min(1, 7 m * vehicles / 150 m)``; then for each lane the
-queue ratio ``min(1, 7 m * halting / 150 m)``; the one-hot of the active stage; the stage's elapsed
-time over the maximum green. Lanes are in the order of the light's controlled links.
+The observation, the reward and the action set are named parts the env is handed through its
+configuration (``EnvConfig.observation``, ``reward``, ``actions``): :mod:`~sb3_tsc.env.observations`,
+:mod:`~sb3_tsc.env.rewards` and :mod:`~sb3_tsc.env.actions`; the thesis's are the defaults (11
+values per agent on the grid, the differential waiting time, 2 stages).
 
-Reward of agent i: ``r_t = W_{t-1} - W_t`` where ``W_t`` is the waiting time accumulated inside
-i's detection zone by the vehicles there at step t (seconds below 0.1 m/s). The thesis writes
-the difference the other way round; with this sign more reward means less waiting. A vehicle
-that leaves the zone takes its waiting with it, so clearing a queue is rewarded.
-
-(About 350 lines: the ParallelEnv contract in one class. Sensing, the zones' waiting and the
+(About 330 lines: the ParallelEnv contract in one class. Sensing, the zones' waiting and the
 turning counts live in :mod:`~sb3_tsc.env.measurement`, :mod:`~sb3_tsc.env.zones` and
 :mod:`~sb3_tsc.env.turns`.)
 """
@@ -32,9 +27,12 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from sb3_tsc.env.actions import action_space
 from sb3_tsc.env.config import EnvConfig
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
-from sb3_tsc.env.sensing import fit_detectors
+from sb3_tsc.env.observations import make_observation
+from sb3_tsc.env.rewards import make_reward
+from sb3_tsc.env.sensing import SpeedProbe, fit_detectors
 from sb3_tsc.env.signals import StageTimer, check_whole_steps
 from sb3_tsc.env.simulation import Simulation
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
@@ -114,6 +112,12 @@ class TrafficSignalEnv(ParallelEnv):
         self._index_sensors()
         # imperfect detectors (None: the readings are the probe's, exactly)
         self.probe, self.detectors = fit_detectors(self.probe, self.config.sensing)
+        self.observation = make_observation(self.config.observation, self)
+        if self.observation.needs_speeds:
+            if self.detectors is not None:
+                raise ConfigError(f"observation '{self.config.observation}' reads vehicle speeds, which the imperfect detectors do not report; choose observation 'thesis' or 'pressure' with sensing")
+            self.probe = SpeedProbe(self.probe)
+        self.reward = make_reward(self.config.reward, self)
         self._n_stages = {a: s.n_stages for a, s in self.lights.items()}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
@@ -167,20 +171,6 @@ class TrafficSignalEnv(ParallelEnv):
         for row, e in enumerate(self._edge_names):
             self._edge_sum[row, self._edge_lane_idx[e]] = 1.0
         self._metric_keys = [(f"{a}_delay_s", f"{a}_queue_veh") for a in agents]
-        # every agent's observation is a slice of one vector: [occupancy, queue, stage one-hot, elapsed]
-        bounds, occupancy_at, lane_of = [], [], []
-        offset = 0
-        for a in agents:
-            n_lanes, n_stages = len(self._agent_lane_idx[a]), self.lights[a].n_stages
-            occupancy_at.append(np.arange(offset, offset + n_lanes))
-            lane_of.append(self._agent_lane_idx[a])
-            bounds.append((offset, offset + 2 * n_lanes + n_stages + 1, n_lanes))
-            offset += 2 * n_lanes + n_stages + 1
-        self._obs_bounds = dict(zip(agents, bounds))
-        self._obs_size = offset
-        self._obs_occupancy_at = np.concatenate(occupancy_at)
-        self._obs_queue_at = np.concatenate([o + n for o, (_s, _e, n) in zip(occupancy_at, bounds)])
-        self._obs_lanes = np.concatenate(lane_of)
 
     def _light_clearance(self, spec: TrafficLightSpec) -> tuple[float, float]:
         timing = self.config.timing
@@ -198,13 +188,12 @@ class TrafficSignalEnv(ParallelEnv):
     # -- spaces -----------------------------------------------------------------------------------
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
-        spec = self._spec(agent)
-        size = 2 * len(spec.incoming_lanes) + spec.n_stages + 1
-        return gymnasium.spaces.Box(low=0.0, high=1.0, shape=(size,), dtype=np.float32)
+        self._spec(agent)  # the one-line error for an unknown agent
+        return self.observation.space(agent)
 
     @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> gymnasium.spaces.Discrete:
-        return gymnasium.spaces.Discrete(self._spec(agent).n_stages)
+        return action_space(self.config.actions, self._spec(agent))
 
     def _spec(self, agent: str) -> TrafficLightSpec:
         try:
@@ -253,6 +242,7 @@ class TrafficSignalEnv(ParallelEnv):
             self._advance(self.warmup_controller.act(self))
             self._read()
         self._count_turns = False  # until a controller asks for them (count_turns)
+        self.reward.reset(self)
         obs = self._observe_all()
         infos = {a: self._info(a, 0.0) for a in self.agents}
         return obs, infos
@@ -263,9 +253,8 @@ class TrafficSignalEnv(ParallelEnv):
         requests = self._check_actions(actions)
         had_choice = {a: t.has_choice for a, t in self.timers.items()}
         self._advance(requests)
-        previous = dict(self.zones.wait_s)
         self._read()
-        rewards = {a: float(previous[a] - self.zones.wait_s[a]) for a in self.agents}
+        rewards = self.reward.rewards(self)
         obs = self._observe_all()
         infos = {a: self._info(a, rewards[a]) for a in self.agents}
         for a, info in infos.items():
@@ -438,21 +427,8 @@ class TrafficSignalEnv(ParallelEnv):
         return self.turns.shares.get(edge, {})
 
     def _observe_all(self) -> dict[str, np.ndarray]:
-        """Every agent's observation: lane occupancy and queue (vehicles times footprint over the
-        range, at most 1), stage one-hot, time in stage over the maximum green (at most 1)."""
-        snap = self.snapshot
-        scale = self.config.vehicle_footprint_m / self.config.detection_range_m
-        max_green_s = self.config.timing.max_green_s
-        flat = np.zeros(self._obs_size)
-        flat[self._obs_occupancy_at] = np.minimum(1.0, snap.lane_count[self._obs_lanes] * scale)
-        flat[self._obs_queue_at] = np.minimum(1.0, snap.lane_halting[self._obs_lanes] * scale)
-        bounds = self._obs_bounds
-        for agent, timer in self.timers.items():
-            start, end, n_lanes = bounds[agent]
-            flat[start + 2 * n_lanes + timer.stage] = 1.0
-            flat[end - 1] = min(timer.elapsed_s, max_green_s) / max_green_s
-        flat32 = flat.astype(np.float32)
-        return {a: flat32[bounds[a][0] : bounds[a][1]].copy() for a in self.agents}
+        """Every live agent's observation (``config.observation``)."""
+        return self.observation.observe(self)
 
     def _info(self, agent: str, reward: float) -> dict[str, Any]:
         timer = self.timers[agent]

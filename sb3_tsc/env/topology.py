@@ -51,6 +51,8 @@ class TrafficLightSpec:
     all-red phases after them (their sum is the program's cycle)."""
     program_id: str | None = None
     """The network's program whose green phases are the stages."""
+    lane_speeds_mps: dict[str, float] = field(default_factory=dict)
+    """Speed limit of every lane of ``edge_lanes``."""
     upstream: dict[str, list[tuple[str, float]]] = field(default_factory=dict)
     """Incoming lane -> lanes upstream of it that its detection zone reaches into, across
     unsignalised junctions, with the position from which they count (m from the lane's start)."""
@@ -185,6 +187,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
     yellow_s, all_red_s = _clearance(tls, program_id)
     incoming: list[str] = []
     lengths: dict[str, float] = {}
+    speeds: dict[str, float] = {}
     movement_links: dict[tuple[str, str], list[int]] = {}
     links: list[tuple[int, str, str]] = []
     edge_lanes: dict[str, list[str]] = {}
@@ -202,6 +205,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
                 edge_lanes[edge.getID()] = [lane.getID() for lane in edge.getLanes()]
             for lane in edge.getLanes():
                 lengths.setdefault(lane.getID(), lane.getLength())
+                speeds.setdefault(lane.getID(), lane.getSpeed())
         movement_links.setdefault((ein.getID(), eout.getID()), []).append(link)
         links.append((int(link), lane_id, out_lane.getID()))
         if junction_xy is None:
@@ -225,6 +229,7 @@ def _light_spec(tls, program_id: str | None) -> TrafficLightSpec:
         program_all_red_s=all_red_s,
         program_stage_s=_stage_times(tls, program_id, stages),
         program_id=program_id if program_id is not None else next(iter(tls.getPrograms())),
+        lane_speeds_mps=speeds,
     )
 
 
