@@ -144,3 +144,16 @@ class EnvConfig:
         if isinstance(data.get("sumo_args"), list):  # anything else is refused in __post_init__
             data["sumo_args"] = tuple(data["sumo_args"])
         return cls(timing=timing, **data)
+
+
+def check_arguments(scenario: Any, config: EnvConfig, warmup_controller: Any, render_mode: str | None) -> None:
+    """One-line errors for an env that could not run as asked."""
+    if scenario is None:
+        raise ConfigError("no scenario given; pass a GridScenario or FileScenario from sb3_tsc.scenario")
+    if warmup_controller is None and config.warmup_s > 0:
+        raise ConfigError(
+            f"warmup_s={config.warmup_s:g} needs a warmup_controller; pass one (e.g. "
+            "sb3_tsc.controllers.MaxPressure()), set warmup_s=0, or build the env with sb3_tsc.runner.make_env"
+        )
+    if render_mode not in (None, "human"):
+        raise ConfigError(f"render_mode '{render_mode}' is not supported; use None or 'human' (sumo-gui)")

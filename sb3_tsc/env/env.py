@@ -27,33 +27,21 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from sb3_tsc.env.actions import action_space
-from sb3_tsc.env.config import EnvConfig
+from sb3_tsc.env.actions import action_space, check_actions
+from sb3_tsc.env.config import EnvConfig, check_arguments
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
+from sb3_tsc.env.network_metrics import NetworkMetrics
 from sb3_tsc.env.observations import make_observation
 from sb3_tsc.env.rewards import make_reward
-from sb3_tsc.env.sensing import SpeedProbe, fit_detectors
+from sb3_tsc.env.sensing import fit_detectors
 from sb3_tsc.env.signals import StageTimer, check_whole_steps
-from sb3_tsc.env.simulation import Simulation
+from sb3_tsc.env.simulation import Simulation, episode_options
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
-from sb3_tsc.env.stage_program import stage_program, write_stage_programs
+from sb3_tsc.env.stage_program import light_clearance, stage_program, write_stage_programs
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 from sb3_tsc.env.turns import TurnCounter
 from sb3_tsc.env.zones import ZoneWaiting, zone_mean_waits
 from sb3_tsc.errors import ConfigError, EpisodeError, SumoError
-
-
-def check_arguments(scenario: Any, config: EnvConfig, warmup_controller: Any, render_mode: str | None) -> None:
-    """One-line errors for an env that could not run as asked."""
-    if scenario is None:
-        raise ConfigError("no scenario given; pass a GridScenario or FileScenario from sb3_tsc.scenario")
-    if warmup_controller is None and config.warmup_s > 0:
-        raise ConfigError(
-            f"warmup_s={config.warmup_s:g} needs a warmup_controller; pass one (e.g. "
-            "sb3_tsc.controllers.MaxPressure()), set warmup_s=0, or build the env with sb3_tsc.runner.make_env"
-        )
-    if render_mode not in (None, "human"):
-        raise ConfigError(f"render_mode '{render_mode}' is not supported; use None or 'human' (sumo-gui)")
 
 
 class TrafficSignalEnv(ParallelEnv):
@@ -110,18 +98,14 @@ class TrafficSignalEnv(ParallelEnv):
         # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
         self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
-        # imperfect detectors (None: the readings are the probe's, exactly)
-        self.probe, self.detectors = fit_detectors(self.probe, self.config.sensing)
         self.observation = make_observation(self.config.observation, self)
-        if self.observation.needs_speeds:
-            if self.detectors is not None:
-                raise ConfigError(f"observation '{self.config.observation}' reads vehicle speeds, which the imperfect detectors do not report; choose observation 'thesis' or 'pressure' with sensing")
-            self.probe = SpeedProbe(self.probe)
         self.reward = make_reward(self.config.reward, self)
+        # imperfect detectors (None: the readings are the probe's, exactly)
+        self.probe, self.detectors = fit_detectors(self.probe, self.config.sensing, self.observation.needs_speeds)
         self._n_stages = {a: s.n_stages for a, s in self.lights.items()}
         self.controlled_edges = {e for s in self.lights.values() for e in s.incoming_edges}
         """Edges that enter a controlled light (their turning proportions are measured)."""
-        self.clearance_s = {a: self._light_clearance(s) for a, s in self.lights.items()}
+        self.clearance_s = {a: light_clearance(s, self.config.timing, self.config.clearance_from_program) for a, s in self.lights.items()}
         """Yellow and all-red seconds of each light's transitions."""
         # SUMO runs every switch's yellow and all-red itself, from the env's own program
         self._programs = {a: stage_program(s.stages, *self.clearance_s[a]) for a, s in self.lights.items()}
@@ -140,17 +124,8 @@ class TrafficSignalEnv(ParallelEnv):
 
     def _index_sensors(self) -> None:
         """The probe over every lane entering or leaving a light, and index arrays into its readings."""
-        lanes: list[str] = []
-        lengths: dict[str, float] = {}
-        for spec in self.lights.values():
-            for edge in (*spec.incoming_edges, *spec.outgoing_edges):
-                for lane in spec.edge_lanes[edge]:
-                    if lane not in lengths:
-                        lanes.append(lane)
-                        lengths[lane] = spec.lane_lengths_m[lane]
-        upstream = {lane: segs for s in self.lights.values() for lane, segs in s.upstream.items()}
-        self.probe = NetworkProbe(lanes, lengths, self.config.detection_range_m, upstream)
-        idx = self.probe.index
+        self.probe = NetworkProbe.for_lights(self.lights, self.config.detection_range_m)
+        idx, lanes = self.probe.index, self.probe.lanes
         self._agent_lane_idx = {a: np.array([idx[l] for l in s.incoming_lanes]) for a, s in self.lights.items()}
         self._edge_lane_idx = {
             e: np.array([idx[l] for l in s.edge_lanes[e]])
@@ -161,29 +136,7 @@ class TrafficSignalEnv(ParallelEnv):
         lane_edge = {l: e for e, ix in self._edge_lane_idx.items() for l in (lanes[i] for i in ix)}
         self.turns = TurnCounter(lanes, lane_edge, {m for s in self.lights.values() for m in s.movements})
         self._count_turns = False
-        # sums over lanes as one matrix product per reading (0/1 weights on integer counts: exact)
-        agents = list(self.lights)
-        self._agent_sum = np.zeros((len(agents), len(lanes)))
-        for row, a in enumerate(agents):
-            self._agent_sum[row, self._agent_lane_idx[a]] = 1.0
-        self._edge_names = list(self._edge_lane_idx)
-        self._edge_sum = np.zeros((len(self._edge_names), len(lanes)))
-        for row, e in enumerate(self._edge_names):
-            self._edge_sum[row, self._edge_lane_idx[e]] = 1.0
-        self._metric_keys = [(f"{a}_delay_s", f"{a}_queue_veh") for a in agents]
-
-    def _light_clearance(self, spec: TrafficLightSpec) -> tuple[float, float]:
-        timing = self.config.timing
-        if self.config.clearance_from_program and spec.program_yellow_s is not None:
-            yellow, all_red = spec.program_yellow_s, spec.program_all_red_s
-        else:
-            yellow, all_red = timing.yellow_s, timing.all_red_s
-        if yellow + all_red >= timing.control_step_s:
-            raise ConfigError(
-                f"traffic light '{spec.id}' has {yellow:g} s yellow and {all_red:g} s all-red in its program, no shorter than "
-                f"the {timing.control_step_s:g} s control step; lengthen control_step_s or set clearance_from_program = false"
-            )
-        return yellow, all_red
+        self.metrics = NetworkMetrics(self._agent_lane_idx, self._edge_lane_idx, len(lanes), self.config.fuel_density_g_per_l)
 
     # -- spaces -----------------------------------------------------------------------------------
     @functools.lru_cache(maxsize=None)
@@ -250,7 +203,7 @@ class TrafficSignalEnv(ParallelEnv):
     def step(self, actions: dict[str, Any]):
         if self._finished or not self.agents:
             raise EpisodeError("the episode has ended (or never started); call reset() before step()")
-        requests = self._check_actions(actions)
+        requests = check_actions(actions, self._n_stages, self.agents, self._released, self.action_space, self._spec)
         had_choice = {a: t.has_choice for a, t in self.timers.items()}
         self._advance(requests)
         self._read()
@@ -292,28 +245,8 @@ class TrafficSignalEnv(ParallelEnv):
     def sumo_command_args(self, seed: int, inputs: Any = None) -> list[str]:
         """SUMO's command line (without the binary) for an episode with SUMO seed ``seed``
         (``inputs``: other SUMO inputs than the scenario's own)."""
-        c = self.config
-        args = (inputs or self.inputs).command_args() + [
-            "--seed", str(seed),
-            "--no-step-log", "true",
-            "--no-warnings", "true",
-            "--duration-log.disable", "true",
-            "--time-to-teleport", str(c.time_to_teleport_s),
-            # accumulated waiting over the whole trip, not SUMO's default 100 s window
-            "--waiting-time-memory", str(int(c.episode_s) + 1),
-        ]
-        if self.tripinfo_file is not None:
-            args += [
-                "--tripinfo-output", str(self.tripinfo_file),
-                "--tripinfo-output.write-unfinished", "true",
-                "--tripinfo-output.write-undeparted", "true",
-                "--summary-output", str(self.sumo_summary_file),
-            ]
-        if c.max_depart_delay_s is not None:
-            args += ["--max-depart-delay", str(c.max_depart_delay_s)]
-        if self.sim.gui:
-            args += ["--start", "true", "--quit-on-end", "true"]
-        return args + list(c.sumo_args)
+        files = self.tripinfo_file, self.sumo_summary_file
+        return (inputs or self.inputs).command_args() + episode_options(self.config, seed, *files, gui=self.sim.gui)
 
     def load_additional_file(self, path: str | Path) -> None:
         """Have SUMO load ``path`` (an additional file, e.g. signal programs) from the next
@@ -326,29 +259,6 @@ class TrafficSignalEnv(ParallelEnv):
         """Let SUMO run the lights' programs for the rest of the episode: from now on the env
         only measures (stage requests are ignored); the next ``reset`` takes the lights back."""
         self._released = True
-
-    def _check_actions(self, actions: dict[str, Any]) -> dict[str, int]:
-        requests: dict[str, int] = {}
-        for agent, action in actions.items():
-            n = self._n_stages.get(agent)
-            if n is None:
-                self._spec(agent)  # the one-line error naming the agents
-            if type(action) is int or isinstance(action, np.integer):
-                value = int(action)
-            elif isinstance(action, np.ndarray) and action.size == 1 and np.issubdtype(action.dtype, np.integer):
-                value = int(action.item())
-            else:
-                value = None
-            if value is None or not 0 <= value < n:
-                raise ConfigError(
-                    f"action {action!r} for agent '{agent}' is outside its action space {self.action_space(agent)}; "
-                    f"give an integer stage index 0..{n - 1}"
-                )
-            requests[agent] = value
-        missing = [a for a in self.agents if a not in requests]
-        if missing and not self._released:
-            raise ConfigError(f"no action for agent(s) {', '.join(missing)}; give every live agent a stage index")
-        return requests
 
     def _run_to(self, time_s: float) -> None:
         """Run SUMO up to ``time_s``; SUMO's own error becomes a one-line :class:`SumoError`."""
@@ -384,38 +294,11 @@ class TrafficSignalEnv(ParallelEnv):
         delays = self.zones.update(snap.lane_ids, snap.accumulated_wait_s)
         if snap is not truth:  # while the metrics stay what is on the lanes
             delays = zone_mean_waits(self._agent_lane_idx, truth.lane_ids, truth.accumulated_wait_s)
-        agent_queues = (self._agent_sum @ truth.lane_halting).tolist()
-        total_queue = float(sum(agent_queues))
-        metrics: dict[str, float] = {}
-        for (delay_key, queue_key), delay, queue in zip(self._metric_keys, delays.values(), agent_queues):
-            metrics[delay_key] = delay
-            metrics[queue_key] = queue
         # edge queues and measured turning movements (for Max Pressure)
-        self.edge_queues = dict(zip(self._edge_names, (self._edge_sum @ snap.lane_halting).tolist()))
+        self.edge_queues = self.metrics.edge_queues(snap)
         if self._count_turns:
             self.turns.update(snap.lane_ids, snap.accumulated_wait_s)
-        acc = snap.accumulated_wait_s
-        n_net = len(acc)
-        arrived = snap.inserted - snap.running
-        # live estimate, exact for flows; vehicles SUMO read ahead of their departure would count
-        # too, so evaluations replace it with SUMO's own count (metrics.sumo_discarded)
-        dropped = snap.loaded - snap.inserted - snap.waiting_to_enter
-        network = {
-            "time_s": snap.time_s,
-            "avg_delay_s": float(sum(acc.values()) / n_net) if n_net else 0.0,
-            "queue_veh": total_queue,
-            # SUMO reports mg/s; g/l equals mg/ml
-            "fuel_ml_s": snap.fuel_mg_s / self.config.fuel_density_g_per_l,
-            "in_network": float(n_net),
-            "loaded": float(snap.loaded),
-            "departed": float(snap.inserted),
-            "arrived": float(arrived),
-            "backlog": float(snap.waiting_to_enter),
-            "dropped": float(dropped),
-            "teleports": float(snap.teleports),
-        }
-        network.update(metrics)
-        self.step_metrics = network
+        self.step_metrics = self.metrics.step_metrics(truth, delays)
 
     def count_turns(self) -> None:
         """Count turning movements from now until the episode ends (Max Pressure reads them). The

@@ -82,6 +82,17 @@ class NetworkProbe:
         self._anchor: str | None = None
         self._start_s = 0.0
 
+    @classmethod
+    def for_lights(cls, lights: dict, detection_range_m: float) -> "NetworkProbe":
+        """The probe over every lane entering or leaving one of ``lights`` (their specs)."""
+        lengths: dict[str, float] = {}  # in order of first sight: the lanes' order
+        for spec in lights.values():
+            for edge in (*spec.incoming_edges, *spec.outgoing_edges):
+                for lane in spec.edge_lanes[edge]:
+                    lengths.setdefault(lane, spec.lane_lengths_m[lane])
+        upstream = {lane: segs for s in lights.values() for lane, segs in s.upstream.items()}
+        return cls(list(lengths), lengths, detection_range_m, upstream)
+
     def attach(self, api) -> None:
         """Subscribe on a freshly started simulation."""
         self.api = api

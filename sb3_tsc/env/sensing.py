@@ -204,9 +204,9 @@ class Detectors:
         return noisy_count, noisy_halting
 
 
-def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[NetworkProbe | SpeedProbe, Detectors | None]:
-    """The probe to read with and the detectors to apply (``probe`` itself and None when the
-    detectors are perfect, so the reading is exactly the probe's).
+def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None, needs_speeds: bool = False) -> tuple[NetworkProbe | SpeedProbe, Detectors | None]:
+    """The probe to read with and the detectors to apply (the probe, or a :class:`SpeedProbe` over it
+    when ``needs_speeds``, and None when the detectors are perfect, so the reading is exactly the probe's).
 
     Parameters
     ----------
@@ -214,8 +214,12 @@ def fit_detectors(probe: NetworkProbe, noise: SensingNoise | None) -> tuple[Netw
         The env's probe over the sensed lanes.
     noise:
         The faults, or None.
+    needs_speeds:
+        The observation reads every vehicle's speed (imperfect detectors report none).
     """
     if noise is None or noise.is_identity:
-        return probe, None
+        return (SpeedProbe(probe) if needs_speeds else probe), None
+    if needs_speeds:
+        raise ConfigError("this observation reads vehicle speeds, which imperfect detectors do not report; choose observation 'thesis' or 'pressure' with sensing")
     detectors = Detectors(noise, probe.lanes)
     return (SpeedProbe(probe) if detectors.needs_speeds else probe), detectors

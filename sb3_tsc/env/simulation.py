@@ -13,6 +13,7 @@ import itertools
 import os
 import sys
 import weakref
+from pathlib import Path
 from typing import Any
 
 from sb3_tsc.errors import ConfigError, ScenarioError
@@ -240,3 +241,40 @@ def _write_stderr(text: str) -> None:
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text or type(exc).__name__
+
+
+def episode_options(config: Any, seed: int, tripinfo_file: Path | None, summary_file: Path | None, gui: bool = False) -> list[str]:
+    """SUMO's options for one episode of an env with settings ``config`` (its inputs aside).
+
+    Parameters
+    ----------
+    config:
+        The env's :class:`~sb3_tsc.env.config.EnvConfig`.
+    seed:
+        SUMO's seed for the episode.
+    tripinfo_file, summary_file:
+        Where SUMO writes its trip and summary outputs (None: no outputs).
+    gui:
+        The run shows in sumo-gui (it starts and quits by itself).
+    """
+    args = [
+        "--seed", str(seed),
+        "--no-step-log", "true",
+        "--no-warnings", "true",
+        "--duration-log.disable", "true",
+        "--time-to-teleport", str(config.time_to_teleport_s),
+        # accumulated waiting over the whole trip, not SUMO's default 100 s window
+        "--waiting-time-memory", str(int(config.episode_s) + 1),
+    ]  # fmt: skip
+    if tripinfo_file is not None:
+        args += [
+            "--tripinfo-output", str(tripinfo_file),
+            "--tripinfo-output.write-unfinished", "true",
+            "--tripinfo-output.write-undeparted", "true",
+            "--summary-output", str(summary_file),
+        ]  # fmt: skip
+    if config.max_depart_delay_s is not None:
+        args += ["--max-depart-delay", str(config.max_depart_delay_s)]
+    if gui:
+        args += ["--start", "true", "--quit-on-end", "true"]
+    return args + list(config.sumo_args)

@@ -16,8 +16,10 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from sb3_tsc.env.signals import transition_states
+from sb3_tsc.env.signals import SignalTiming, transition_states
+from sb3_tsc.errors import ConfigError
 
 PROGRAM_ID = "sb3-tsc-stages"
 # a green that outlasts any episode: the env, not the program, decides when it ends
@@ -68,3 +70,20 @@ def write_stage_programs(programs: dict[str, StageProgram], path: str | Path) ->
     path = Path(path)
     ET.ElementTree(root).write(path, encoding="unicode", xml_declaration=False)
     return path
+
+
+def light_clearance(spec: Any, timing: SignalTiming, from_program: bool) -> tuple[float, float]:
+    """Yellow and all-red seconds of light ``spec``'s switches: its program's (where it has a
+    yellow phase and ``from_program``), else ``timing``'s; a one-line error when they leave no
+    green within a control step."""
+    if from_program and spec.program_yellow_s is not None:
+        yellow, all_red = spec.program_yellow_s, spec.program_all_red_s
+    else:
+        yellow, all_red = timing.yellow_s, timing.all_red_s
+    if yellow + all_red >= timing.control_step_s:
+        raise ConfigError(
+            f"traffic light '{spec.id}' has {yellow:g} s yellow and {all_red:g} s all-red in its program, no shorter than "
+            f"the {timing.control_step_s:g} s control step; give --control-step-s longer than {yellow + all_red:g} s, "
+            "or --yellow-s/--all-red-s (clearance_from_program = false) to use your own clearance"
+        )
+    return yellow, all_red
