@@ -318,7 +318,7 @@ def test_an_episode_trained_again_after_a_kill_is_plotted_once(tmp_path, monkeyp
     TensorBoard point is written after the checkpoint, so it appears once."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    import sb3_tsc.runner.lockstep as lockstep_module
+    import sb3_tsc.runner.rounds as lockstep_module
     from sb3_tsc.runner.logging import EPISODE_TAGS
 
     real_save = lockstep_module.save_checkpoint

@@ -31,14 +31,11 @@ import numpy as np
 import torch as th
 
 from sb3_tsc.errors import CheckpointError, ConfigError
-from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv, make_ppo
-from sb3_tsc.learners.policies import thesis_policy_kwargs
+from sb3_tsc.learners import PrioritizedDQN, SpacesOnlyEnv
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.runner import state_codec
-from sb3_tsc.runner.config import SHARED, TrainConfig
-
-ALGORITHM_KEY = "algorithm"
-"""Runner-state key naming the learners' algorithm (absent in the checkpoints of DQN runs)."""
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.modes import saved_mode, training_mode
 STATE_FILE, ARRAYS_FILE, LEGACY_FILE = "runner_state.json", "runner_state.npz", "runner_state.pkl"
 CONVERT = "python -m sb3_tsc.runner.checkpoint convert"
 _NAME = re.compile(r"episode-\d{4,}")
@@ -185,12 +182,11 @@ def load_learners(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], load_buf
     """Load every learner of a checkpoint (DQN or PPO, as its runner state says) with SB3's
     ``load`` (it unpickles: for resuming runs you trust); ``spaces`` maps its name to
     (observation, action) space."""
-    from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
 
     state = load_runner_state(checkpoint)
     space_states = state.get("action_space_rng", {})
-    model_class = PPO if state.get(ALGORITHM_KEY, "dqn") == "ppo" else PrioritizedDQN
+    model_class = saved_mode(state).model_class
     learners = {}
     for name, (obs_space, act_space) in spaces.items():
         path = _learner_file(checkpoint, name)
@@ -228,27 +224,19 @@ def _described_network(path: Path) -> dict[str, Any]:
     return {k: described[k] for k in keys if isinstance(described, dict) and isinstance(described.get(k), (dict, list))}
 
 
-def _fresh_learner(name: str, index: int, spaces: tuple[Any, Any], config: TrainConfig, path: Path) -> Any:
-    """A learner as its training built it (same seed, so the same draws from the global generators)."""
-    if config.algorithm == "ppo":
-        return make_ppo(*spaces, config.ppo, config.learner_seed(index))
-    lc = config.learner
-    # the zip's own description of the network: learners saved before a setting existed keep their layout
-    policy = {**thesis_policy_kwargs(lc.first_layer, lc.hidden, lc.dropout, lc.optimizer, lc.optimizer_kwargs, lc.dropout_at), **_described_network(path)}
-    seed = None if name == SHARED else config.learner_seed(index)  # the shared learner is seeded by the runner (see shared_model)
-    return PrioritizedDQN("MlpPolicy", SpacesOnlyEnv(*spaces), learner=lc, seed=seed, beta_anneal_steps=config.planned_learning_steps, policy_kwargs=policy)
-
-
 def load_weights(checkpoint: Path, spaces: dict[str, tuple[Any, Any]], config: TrainConfig) -> dict[str, Any]:
     """The learners of a checkpoint for evaluation: built afresh from ``config`` (as training built
     them, in ``spaces``' order), only their weights read from the zips (SB3's ``set_parameters``:
     tensors loaded with ``weights_only``, nothing unpickled)."""
     from stable_baselines3.common.logger import Logger
 
+    mode = training_mode(config)
     learners = {}
     for k, (name, agent_spaces) in enumerate(spaces.items()):
         path = _learner_file(checkpoint, name)
-        model = _fresh_learner(name, k, agent_spaces, config, path)
+        # as training built it (same seed, so the same draws from the global generators); the
+        # zip's own description of the network: learners saved before a setting existed keep their layout
+        model = mode.blank_learner(k, agent_spaces, config, _described_network(path))
         try:
             model.set_parameters(str(path), exact_match=True, device="cpu")
         except (RuntimeError, ValueError, KeyError, pickle.UnpicklingError, EOFError, zipfile.BadZipFile, OSError) as exc:

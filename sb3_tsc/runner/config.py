@@ -26,7 +26,8 @@ from sb3_tsc.wrappers import DEFAULT_SELF_WEIGHT, SCHEMES
 
 SHARED = "shared"
 LEARNER_MODES = ("independent", SHARED)
-ALGORITHMS = ("dqn", "ppo")
+ALGORITHMS = ["dqn", "ppo"]
+"""Algorithms a run may name (a new training mode adds its own: :func:`sb3_tsc.runner.modes.register_mode`)."""
 
 
 @dataclass(frozen=True)

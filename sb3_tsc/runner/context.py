@@ -8,6 +8,7 @@ from typing import Any
 
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
+from sb3_tsc.runner.modes import TrainingMode, training_mode
 
 
 @dataclass
@@ -42,6 +43,11 @@ class TrainingRun:
     echo: bool
     scenario: Any
     factory: EnvFactory
+
+    @property
+    def mode(self) -> TrainingMode:
+        """How the run trains (chosen from its configuration)."""
+        return training_mode(self.config)
 
     @property
     def first_episode(self) -> int:

@@ -27,7 +27,8 @@ from pettingzoo import ParallelEnv
 from sb3_tsc.controllers import MaxPressure
 from sb3_tsc.env import EnvConfig, SensingNoise, TrafficSignalEnv
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.modes import training_mode
 from sb3_tsc.runner.monitor import EpisodeMonitor
 from sb3_tsc.scenario import ScenarioConfig
 from sb3_tsc.wrappers import apply_scheme
@@ -146,14 +147,14 @@ class EnvFactory:
         scheme = apply_scheme(base, config.scheme, config.self_weight)
         monitor = EpisodeMonitor(scheme, config.seed, first_episode)
         top = scale_rewards(monitor, config.reward_scale)
-        if config.learners == SHARED and config.algorithm == "ppo":
-            top = pad_for_sharing(top, config.agent_id_feature)  # the lockstep PPO runner steps it as it is
+        if training_mode(config).pads_training_stack:
+            top = pad_for_sharing(top, config.agent_id_feature)  # a lockstep loop steps it as it is
         return TrainingStack(base, scheme, monitor, top)
 
     def evaluation(self, train: TrainConfig, scenario: Any, config: EnvConfig, work_dir: str | Path) -> ParallelEnv:
         """What trained learners see when evaluated: their scheme (and the shared mode's padding)."""
         env = apply_scheme(self.env(scenario, config, work_dir, tripinfo=True), train.scheme, train.self_weight)
-        return pad_for_sharing(env, train.agent_id_feature) if train.learners == SHARED else env
+        return pad_for_sharing(env, train.agent_id_feature) if training_mode(train).shared else env
 
 
 def make_env(

@@ -15,9 +15,10 @@ from sb3_tsc import __version__
 from sb3_tsc.controllers import make_controller as make_named_controller
 from sb3_tsc.errors import ConfigError, OutputError
 from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
-from sb3_tsc.runner.config import SHARED, EvalConfig, TrainConfig
+from sb3_tsc.runner.config import EvalConfig, TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.folders import run_folder
+from sb3_tsc.runner.modes import training_mode
 from sb3_tsc.scenario import ScenarioConfig
 
 
@@ -182,13 +183,13 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
     """The evaluation episode of :func:`_evaluate_learners`, in its claimed folder ``out``."""
     import numpy as np
 
-    from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
     from sb3_tsc.runner.checkpoint import load_weights
 
+    mode = training_mode(train_cfg)
     env = factory.evaluation(train_cfg, scenario, config.env, out / "sumo")
     agents = list(env.unwrapped.possible_agents)
     saved = sorted(p.stem for p in (ckpt / "learners").glob("*.zip"))
-    if train_cfg.learners != SHARED and saved != sorted(agents):
+    if not mode.shared and saved != sorted(agents):
         env.close()
         extra, missing = sorted(set(saved) - set(agents)), sorted(set(agents) - set(saved))
         if not extra:  # the same lights, but files are gone
@@ -200,16 +201,14 @@ def _run_learners(config: EvalConfig, ckpt: Path, state: dict[str, Any], train_c
             f"checkpoint '{ckpt}' has learners for other traffic lights than this scenario (only in the checkpoint: {extra[:5]}, "
             f"only in the scenario: {missing[:5]}); evaluate it on the scenario it was trained on"
         )
-    if train_cfg.learners == SHARED:
-        model = load_weights(ckpt, {SHARED: (env.observation_space(agents[0]), env.action_space(agents[0]))}, train_cfg)[SHARED]
-        nets = {a: model for a in agents}
-        greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else SharedGreedy(model, agents).act
-    else:
-        if config.record_activations and train_cfg.algorithm == "ppo":
-            env.close()
-            raise ConfigError("record_activations reads the DQN learners' first layer; evaluate a PPO checkpoint without it")
-        nets = load_weights(ckpt, {a: (env.observation_space(a), env.action_space(a)) for a in agents}, train_cfg)
-        greedy = evaluation_acting(nets, train_cfg.ppo.evaluation_actions, config.env.seed) if train_cfg.algorithm == "ppo" else BatchedGreedy(nets).act
+    try:
+        mode.check_evaluation(config)
+    except ConfigError:
+        env.close()
+        raise
+    learners = load_weights(ckpt, mode.learner_spaces({a: (env.observation_space(a), env.action_space(a)) for a in agents}), train_cfg)
+    nets = mode.by_agent(learners, agents)
+    greedy = mode.greedy(learners, agents, train_cfg, config.env.seed)
 
     recorded: dict[str, list] = {}
 

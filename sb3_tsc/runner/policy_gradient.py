@@ -1,17 +1,15 @@
 """PPO agents in lockstep: one SB3 ``PPO`` per agent (or one shared by all), fed from the same simulations.
 
-Read top to bottom:
+The PPO side of the lockstep loop (:mod:`sb3_tsc.runner.rounds`), every control step:
 
-    for each round of K episodes (K = 1: one simulation in this process):
-        reset the simulations (Max Pressure warm-up inside, nothing stored)
-        every control step:
-            each agent samples its stage request from its policy (its value and log-probability kept)
-            the simulations advance 5 s; each agent's control step goes to its rollout of that
-              simulation, which keeps only the agent's decisions (the rewards of the forced steps
-              after a decision are discounted into it: a semi-MDP, see sb3_tsc.learners.rollouts)
-            an agent whose rollout holds n_steps decisions trains on it (SB3's PPO update) and
-              starts a new one
-        log the episodes, validate if due, checkpoint everything atomically (rollouts in progress too)
+    each agent samples its stage request from its policy (its value and log-probability kept)
+    each agent's control step goes to its rollout of that simulation, which keeps only the
+      agent's decisions (the rewards of the forced steps after a decision are discounted into
+      it: a semi-MDP, see sb3_tsc.learners.rollouts)
+    an agent whose rollout holds n_steps decisions trains on it (SB3's PPO update) and starts a
+      new one
+
+and every round's checkpoint holds the rollouts in progress too.
 
 Shared mode (``learners = "shared"``): one PPO acts for every agent on padded observations;
 each agent keeps its own rollout per simulation, and every full rollout updates the shared network.
@@ -23,18 +21,17 @@ the step before.
 
 from __future__ import annotations
 
-import time
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners import LockstepPPO, PolicyActing, make_ppo
-from sb3_tsc.runner.checkpoint import ALGORITHM_KEY, load_learners, restore_random_states
-from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.checkpoint import load_learners, restore_random_states
+from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.context import TrainingRun
-from sb3_tsc.runner.lockstep import close_round, open_simulations
 from sb3_tsc.runner.logging import RunLogger
-from sb3_tsc.runner.progress import EpisodeBar
+from sb3_tsc.runner.modes import TrainingMode
+from sb3_tsc.runner.rounds import close_round, train_rounds
 from sb3_tsc.runner.simulations import SimStep
 from sb3_tsc.runner.validation import Validator
 
@@ -42,21 +39,15 @@ ROLLOUTS_KEY = "rollouts"
 """Runner-state key of the agents' rollouts in progress."""
 
 
-def build_agents(config: TrainConfig, spaces: dict, state: dict | None, checkpoint: Path | None) -> tuple[dict[str, LockstepPPO], int]:
+def build_agents(config: TrainConfig, spaces: dict, state: dict | None, checkpoint: Path | None, mode: TrainingMode) -> tuple[dict[str, LockstepPPO], int]:
     """Fresh PPO learners, or those of ``checkpoint`` with their rollouts; and the control steps
     done so far. Independent: one per agent. Shared: one for every agent (the agents' spaces are
     padded alike), with a rollout per agent and simulation."""
-    k_sims = config.sim_workers
-    shared = config.learners == SHARED
-    names = [SHARED] if shared else list(spaces)
-    streams = k_sims * len(spaces) if shared else k_sims
+    streams = config.sim_workers * (len(spaces) if mode.shared else 1)
+    learner_spaces = mode.learner_spaces(spaces)
     if checkpoint is None:
-        first = next(iter(spaces))
-        models = {n: make_ppo(*spaces[first if shared else n], config.ppo, config.learner_seed(k)) for k, n in enumerate(names)}
+        models = {n: make_ppo(*learner_spaces[n], config.ppo, config.learner_seed(k)) for k, n in enumerate(learner_spaces)}
         return {n: LockstepPPO(m, streams) for n, m in models.items()}, 0
-    if state.get(ALGORITHM_KEY, "dqn") != "ppo":
-        raise ConfigError(f"checkpoint '{checkpoint}' holds DQN learners, not PPO ones; resume it with algorithm = 'dqn'")
-    learner_spaces = {SHARED: next(iter(spaces.values()))} if shared else spaces
     learners = {n: LockstepPPO(m, streams) for n, m in load_learners(checkpoint, learner_spaces, load_buffers=False).items()}
     for name, saved in state.get(ROLLOUTS_KEY, {}).items():
         learners[name].load_state(saved)
@@ -65,16 +56,21 @@ def build_agents(config: TrainConfig, spaces: dict, state: dict | None, checkpoi
 
 
 class PolicyGradient:
-    """The agents' side of the loop: sampling, storing, learning, episode ends, validation, checkpoints."""
+    """The PPO agents' side of the loop: sampling, storing, learning, episode ends, validation, checkpoints."""
+
+    # PPO's update compares the new policy with the one that sampled the rollout: never act ahead
+    pipelined = False
+    exploration_rate: Callable[[], float] | None = None
 
     def __init__(self, run: TrainingRun, learners: dict[str, LockstepPPO], logger: RunLogger, global_step: int, agents: list[str]) -> None:
         self.config = run.config
+        self.mode = run.mode
         self.run_dir = run.run_dir
         self.learners = learners
-        shared = SHARED in learners
         # agent -> (its learner's name, first rollout stream: one per simulation after it)
         k_sims = run.config.sim_workers
-        self.route = {a: (SHARED, i * k_sims) if shared else (a, 0) for i, a in enumerate(agents)}
+        owner = self.mode.by_agent({n: n for n in learners}, agents)
+        self.route = {a: (owner[a], i * k_sims if self.mode.shared else 0) for i, a in enumerate(agents)}
         self.logger = logger
         self.global_step = global_step
         self.acting = PolicyActing({a: learners[name].model for a, (name, _) in self.route.items()})
@@ -113,8 +109,7 @@ class PolicyGradient:
         state = {
             "global_step": self.global_step,
             "config": self.config.to_dict(),
-            "mode": SHARED if SHARED in self.learners else "independent",
-            ALGORITHM_KEY: "ppo",
+            **self.mode.state_tags(),
             "agents": list(self.route),
             ROLLOUTS_KEY: {n: learner.state() for n, learner in self.learners.items()},
         }
@@ -122,41 +117,7 @@ class PolicyGradient:
         return summaries
 
 
-def run_round(sims: Any, agents: PolicyGradient, episodes: list[int], bar: EpisodeBar) -> list[SimStep]:
-    """Simulate episodes ``episodes`` (one per simulation) to their end; return the last steps."""
-    obs = sims.reset(episodes)
-    while True:
-        actions = agents.choose(obs)
-        sims.step_async(actions)
-        steps = sims.step_wait()
-        agents.observe(obs, actions, steps)
-        bar.update(steps[0], None)
-        if steps[0].summary is not None:
-            return steps
-        obs = [s.observations for s in steps]
-
-
-def train_ppo(run: TrainingRun) -> list[dict[str, Any]]:
+def train_ppo(run: TrainingRun, learner_factory: Any = None) -> list[dict[str, Any]]:
     """Train PPO agents (independent, or one shared PPO) from the run's next episode."""
-    config = run.config
-    k_sims = config.sim_workers
-    if run.first_episode % k_sims:
-        raise ConfigError(f"the checkpoint is at episode {run.first_episode}, not a multiple of sim_workers={k_sims}")
-    sims = open_simulations(config, run.run_dir, run.scenario, run.factory)
-    summaries: list[dict[str, Any]] = []
-    logger = None
-    try:
-        spaces = sims.spaces()
-        learners, global_step = build_agents(config, spaces, run.state, run.checkpoint)
-        logger = RunLogger(run.run_dir, run.first_episode, purge_step=run.purge_step)
-        loop = PolicyGradient(run, learners, logger, global_step, list(spaces))
-        for first in range(run.first_episode, config.episodes, k_sims):
-            started = time.perf_counter()
-            with EpisodeBar(run.progress, config, first, workers=k_sims) as bar:
-                steps = run_round(sims, loop, list(range(first, first + k_sims)), bar)
-            summaries += loop.end_episodes(sims, steps, first + k_sims, time.perf_counter() - started, run.echo)
-    finally:
-        if logger is not None:
-            logger.close()
-        sims.close()
-    return summaries
+    build = partial(build_agents, run.config, state=run.state, checkpoint=run.checkpoint, mode=run.mode)
+    return train_rounds(run, build, PolicyGradient)

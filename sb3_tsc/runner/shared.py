@@ -90,6 +90,7 @@ class EpisodeCallback(BaseCallback):
         self.base = base  # the traffic-signal env under the wrappers: its simulated time drives the bar
         self.bar: EpisodeBar | None = None
         self.config = run.config
+        self.mode = run.mode
         self.run_dir = run.run_dir
         self.run_logger = logger
         self.global_step = global_step
@@ -164,7 +165,7 @@ class EpisodeCallback(BaseCallback):
             summary.update(validation)
             best = self.validator.record(validation, episodes_done)
         self.run_logger.episode(summary)
-        state = {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), "mode": SHARED, "agents": self.agents}
+        state = {**runner_state, "global_step": summary["global_step"], "config": self.config.to_dict(), **self.mode.state_tags(), "agents": self.agents}
         state["best_validation"] = self.validator.best
         saved = save_checkpoint(self.run_dir, episodes_done, {SHARED: self.model}, state, save_buffers=self.config.save_replay_buffers)
         self.run_logger.episode_scalars(summary)
@@ -175,8 +176,9 @@ class EpisodeCallback(BaseCallback):
             print(episode_line(summary, self.config, saved), flush=True)
 
 
-def train_shared(run: TrainingRun) -> list[dict[str, Any]]:
-    """Train the shared learner from the run's next episode."""
+def train_shared(run: TrainingRun, learner_factory: Any = None) -> list[dict[str, Any]]:
+    """Train the shared learner from the run's next episode (SB3 builds it: ``learner_factory`` is
+    for independent learners)."""
     config = run.config
     stack = run.factory.training(config, run.run_dir, run.scenario, run.first_episode)
     agents = list(stack.base.possible_agents)

@@ -1,10 +1,11 @@
-"""Training: a run folder, its configuration, and the loop of its learner mode.
+"""Training: a run folder, its configuration, and the loop of its training mode
+(:mod:`sb3_tsc.runner.modes`):
 
-* independent learners (the thesis): :mod:`sb3_tsc.runner.lockstep`, one DQN per agent fed in
-  lockstep by one simulation or K worker processes;
-* one shared learner (parameter sharing): :mod:`sb3_tsc.runner.shared`, SB3's own ``learn``;
-* independent PPO agents (``algorithm = "ppo"``): :mod:`sb3_tsc.runner.policy_gradient`, fed in
-  lockstep on the same decision points and simulations as the DQN learners.
+* independent DQN learners (the thesis): :mod:`sb3_tsc.runner.lockstep`, one per agent fed in
+  lockstep (:mod:`sb3_tsc.runner.rounds`) by one simulation or K worker processes;
+* one shared DQN learner (parameter sharing): :mod:`sb3_tsc.runner.shared`, SB3's own ``learn``;
+* PPO agents, independent or shared: :mod:`sb3_tsc.runner.policy_gradient`, fed by the same
+  lockstep loop on the same decision points and simulations as the DQN learners.
 
 A run folder holds ``config.json``, ``episodes.csv``, ``tb/`` (TensorBoard), ``checkpoints/``
 and ``sumo/``; a killed run resumes from its last complete episode.
@@ -23,13 +24,12 @@ from sb3_tsc.errors import ConfigError, OutputError
 from sb3_tsc.learners import make_learner
 from sb3_tsc.metrics import strict_json, write_json
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state, saved_config
-from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.context import TrainingRun
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.folders import folder_run, run_folder
-from sb3_tsc.runner.lockstep import LearnerFactory, train_lockstep
-from sb3_tsc.runner.policy_gradient import train_ppo
-from sb3_tsc.runner.shared import train_shared
+from sb3_tsc.runner.lockstep import LearnerFactory
+from sb3_tsc.runner.modes import training_mode
 from sb3_tsc.runner.validation import restore_best
 from sb3_tsc.scenario import ScenarioConfig
 
@@ -136,6 +136,9 @@ def train(
         raise ConfigError(no_checkpoint(run_dir))
     with run_folder(run_dir, "training", resume=resume):
         config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
+        mode = training_mode(config)  # before anything is written: a pair without a mode is refused
+        if checkpoint is not None:
+            mode.check_resume(state, checkpoint)
         th.set_num_threads(config.torch_threads)
         saved = {"train": config.to_dict(), "planned_learning_steps": config.planned_learning_steps}
         if not (run_dir / "config.json").is_file() or json.loads((run_dir / "config.json").read_text()) != strict_json(saved):
@@ -148,8 +151,4 @@ def train(
                 flush=True,
             )
         run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
-        if config.algorithm == "ppo":
-            return train_ppo(run)
-        if config.learners == SHARED:
-            return train_shared(run)
-        return train_lockstep(run, learner_factory)
+        return mode.train(run, learner_factory)

@@ -22,12 +22,12 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env.simulation import libsumo_running
-from sb3_tsc.learners import BatchedGreedy, SharedGreedy, evaluation_acting
 from sb3_tsc.metrics import atomic_write_text, json_text
-from sb3_tsc.runner.config import SHARED, TrainConfig
+from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.evaluation import run_episode
 from sb3_tsc.runner.folders import run_folder
+from sb3_tsc.runner.modes import training_mode
 
 VALIDATION_KEYS = {"mean_avg_delay_s": "val_avg_delay_s", "trip_delay_s": "val_trip_delay_s", "mean_queue_veh": "val_queue_veh", "throughput_veh_h": "val_throughput_veh_h"}
 
@@ -62,7 +62,7 @@ class Validator:
         return every > 0 and episodes_done // every > (episodes_done - episodes_this_round) // every
 
     def run(self, learners: dict[str, Any], episodes_done: int) -> dict[str, float]:
-        """One greedy validation episode of ``learners`` (agent -> learner, or ``{"shared": learner}``)."""
+        """One greedy validation episode of ``learners`` (learner name -> model: agents, or ``"shared"``)."""
         config = self.config
         scenario = self.scenario if self.scenario is not None else config.training_scenario()
         # libsumo allows one simulation per process: beside a live one, validate through TraCI
@@ -71,12 +71,7 @@ class Validator:
         with run_folder(self.run_dir / "validation" / f"episode-{episodes_done:04d}", "evaluation", overwrite=True) as out:
             env = self.factory.evaluation(config, scenario, env_config, out / "sumo")
             agents = list(env.unwrapped.possible_agents)
-            if config.learners == SHARED and config.algorithm == "ppo":
-                greedy = evaluation_acting({a: learners[SHARED] for a in agents}, config.ppo.evaluation_actions, env_config.seed)
-            elif config.learners == SHARED:
-                greedy = SharedGreedy(learners[SHARED], agents).act
-            else:
-                greedy = evaluation_acting(learners, config.ppo.evaluation_actions, env_config.seed) if config.algorithm == "ppo" else BatchedGreedy(learners).act
+            greedy = training_mode(config).greedy(learners, agents, config, env_config.seed)
             run_config = {"validation_after_episodes": episodes_done, "train": config.to_dict(), "env": env_config.to_dict()}
             summary = run_episode(env, greedy, "validation", out, run_config, env_config.seed, progress=False)
         return {column: float(summary[key]) for key, column in VALIDATION_KEYS.items()}
