@@ -120,9 +120,11 @@ def test_the_parallel_api_holds_for_every_combination(two_way_grid, observation,
     s2r2l.close()
 
 
-def test_train_and_evaluate_with_the_fields_mdp_on_a_grid_with_left_turns(two_way_grid, tmp_path):
+@pytest.mark.parametrize("network", ["thesis grid", "two-way grid with left turns"])
+def test_train_and_evaluate_with_the_fields_mdp(two_way_grid, tmp_path, network):
     net, routes = two_way_grid
-    run, common = tmp_path / "run", ["--net", str(net), "--routes", str(routes), "--warmup-s", "100", "--no-progress"]
+    files = ["--net", str(net), "--routes", str(routes)] if network.startswith("two-way") else []
+    run, common = tmp_path / "run", [*files, "--warmup-s", "100", "--no-progress"]
     train = [sys.executable, str(ROOT / "experiments" / "run.py"), "train", "--observation", "lanes", "--reward", "queue", "--actions", "phases",
              "--scheme", "s2r2l", "--episodes", "1", "--seconds", "400", "--out", str(run), *common]  # fmt: skip
     proc = subprocess.run(train, capture_output=True, text=True, timeout=600)
