@@ -13,7 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_FUNCTION_LINES = 65
-MAX_MODULE_LINES = 300
+MAX_MODULE_LINES = 330
 
 
 def source_modules() -> dict[str, Path]:
@@ -79,6 +79,15 @@ def test_imports_point_down_the_data_flow(room):
     assert wrong == []
 
 
+SHELLS = ("sb3_tsc.cli", "sb3_tsc.benchmark")  # the outermost rooms: the command line and the benchmark
+
+
+def test_nothing_inside_imports_the_shells():
+    inside = [m for m in MODULES if not any(m == s or m.startswith(s + ".") for s in SHELLS)]
+    wrong = [f"{m} imports {name}" for m in inside for name, _ in imports_of(MODULES[m]) if any(name == s or name.startswith(s + ".") for s in SHELLS)]
+    assert wrong == []
+
+
 def test_no_private_name_of_another_module_is_imported():
     wrong = []
     for module, path in [*MODULES.items(), *((f"experiments.{p.stem}", p) for p in (ROOT / "experiments").glob("*.py"))]:
@@ -121,18 +130,13 @@ def test_no_import_circle():
     assert cycle == []
 
 
-def reason_stated(tree: ast.Module) -> bool:
-    doc = ast.get_docstring(tree) or ""
-    return "about" in doc.lower() and "lines" in doc
-
-
-def test_modules_and_functions_are_short_or_say_why():
+def test_modules_and_functions_are_short():
     files = [*MODULES.values(), *(ROOT / "experiments").glob("*.py")]
     long_functions, long_modules = [], []
     for path in files:
         text = path.read_text()
         tree = ast.parse(text)
-        if len(text.splitlines()) > MAX_MODULE_LINES and not reason_stated(tree):
+        if len(text.splitlines()) > MAX_MODULE_LINES:
             long_modules.append(str(path.relative_to(ROOT)))
         for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES:

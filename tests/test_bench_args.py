@@ -52,7 +52,8 @@ BAD = [
     (["--sweep-runs", "0"], "argument --sweep-runs: 0 is below 1"),
     (["--memory-seconds", "inf"], "argument --memory-seconds: inf is not a finite number"),
     (["--memory-seconds", "1999"], "give at least 2000 s"),
-    (["--train-episodes", "0"], "argument --train-episodes: 0 is below 1; give 1 or more episodes"),
+    (["--train-episodes", "0"], "argument --train-episodes: 0 is below 2; give an even number of episodes"),
+    (["--train-episodes", "3"], "argument --train-episodes: 3 is not a multiple of 2; give an even number of episodes"),
     (["--train-seconds=-inf"], "argument --train-seconds: -inf is not a finite number"),  # "-inf" alone reads as an option
     (["--train-seconds", "1e999"], "argument --train-seconds: 1e999 is not a finite number"),
     (["--sweep-seconds", "nan"], "argument --sweep-seconds: nan is not a finite number"),
@@ -90,7 +91,7 @@ def test_the_defaults_and_the_shortest_values_parse(parser):
     assert (args.sweep_runs, args.sweep_seconds, args.train_episodes, args.train_seconds) == (4, 1800.0, 2, 1800.0)
     shortest = parser.parse_args(
         ["--seconds", "305", "--scaling", "1", "30", "--scaling-seconds", "305", "--memory-seconds", "2000", "--sweep-runs", "1",
-         "--sweep-seconds", "305", "--train-episodes", "1", "--train-seconds", "305", "--seed", str(2**32 - 1)]
+         "--sweep-seconds", "305", "--train-episodes", "2", "--train-seconds", "305", "--seed", str(2**32 - 1)]
     )  # fmt: skip
     assert shortest.scaling == [1, 30] and shortest.memory_seconds == 2000.0 and shortest.seed == 2**32 - 1
     assert parser.parse_args(["--scaling"]).scaling == []  # no sizes: the section is left out
@@ -100,7 +101,7 @@ def test_the_defaults_and_the_shortest_values_parse(parser):
     "argv,message",
     [
         (["--seconds", "nan"], "--seconds: nan is not a finite number"),
-        (["--train-episodes", "0"], "--train-episodes: 0 is below 1"),
+        (["--train-episodes", "0"], "--train-episodes: 0 is below 2"),
         (["--scaling", "0"], "--scaling: 0 is below 1"),
     ],
 )

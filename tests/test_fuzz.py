@@ -4,15 +4,21 @@ without NaN or one line naming the problem (a ConfigError), never another except
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from sb3_tsc.cli import make_parser
+from sb3_tsc.cli.options import eval_config
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.learners.config import LearnerConfig
-from sb3_tsc.runner.config import EvalConfig, TrainConfig
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.eval_config import EvalConfig
+
+CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 
 VALUES = st.one_of(
     st.none(),
@@ -102,18 +108,6 @@ TEXT = st.one_of(
 )
 
 
-def load_cli():
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "experiments" / "run.py"
-    spec = importlib.util.spec_from_file_location("run_cli_module", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-CLI = load_cli()
 
 
 @settings(max_examples=300, deadline=None)
@@ -126,12 +120,12 @@ def test_evaluate_options_give_a_valid_config_or_one_line(options):
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr):
         try:
-            args = CLI.make_parser().parse_args(argv)
+            args = make_parser(CONFIGS).parse_args(argv)
         except SystemExit as exc:  # argparse: a value of the wrong form
             assert exc.code == 2 and len(stderr.getvalue().strip().splitlines()) == 1, stderr.getvalue()
             return
     try:
-        config = CLI._eval_config(args)
+        config = eval_config(args)
     except ConfigError as exc:
         assert "\n" not in str(exc)
         return

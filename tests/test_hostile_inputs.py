@@ -132,7 +132,7 @@ def test_compare_refuses_a_repeated_or_unknown_controller_before_anything_runs(t
 
 def test_compare_needs_a_controller(tmp_path):
     from sb3_tsc.runner.compare import compare_controllers
-    from sb3_tsc.runner.config import EvalConfig
+    from sb3_tsc.runner.eval_config import EvalConfig
 
     with pytest.raises(ConfigError, match="no controllers to compare"):
         compare_controllers(EvalConfig(), [], tmp_path / "cmp", echo=False)

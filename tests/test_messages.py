@@ -2,25 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from pathlib import Path
 
 import pytest
 
+from sb3_tsc.cli.commands import summary_line
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner.config import TrainConfig, load_config
 from sb3_tsc.scenario import GridSpec
 from sb3_tsc.scenario.reality import RealityConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def run_module():
-    spec = importlib.util.spec_from_file_location("run_cli_module", ROOT / "experiments" / "run.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("threads", [0, -2, 257])
@@ -59,9 +52,9 @@ def test_a_ppo_training_is_labelled_with_its_algorithm():
 
 
 def test_summary_lines_show_missing_figures_as_na():
-    line = run_module()._summary_line({"mean_avg_delay_s": 19.04, "trip_delay_s": None, "throughput_veh_h": 4521.6})
+    line = summary_line({"mean_avg_delay_s": 19.04, "trip_delay_s": None, "throughput_veh_h": 4521.6})
     assert line == "delay 19.0 s, trip delay n/a s, throughput 4522 veh/h"
-    assert "n/a" in run_module()._summary_line({"mean_avg_delay_s": math.nan, "trip_delay_s": 1.0, "throughput_veh_h": 1.0})
+    assert "n/a" in summary_line({"mean_avg_delay_s": math.nan, "trip_delay_s": 1.0, "throughput_veh_h": 1.0})
 
 
 def test_the_ordering_line_shows_enough_decimals_to_tell_the_schemes_apart():
@@ -80,3 +73,19 @@ def test_a_run_set_without_trainings_is_described_without_them():
     scale = Scale(name="quick", train_episodes=2, train_episode_s=600.0, eval_episode_s=600.0, seeds=(0,))
     assert scale.describe(training=False) == "scale 'quick': evaluation episodes of 600 s (test demand), seeds [0]"
     assert scale.describe().startswith("scale 'quick': 2 training episodes of 600 s (train demand), evaluation")
+
+
+def test_an_env_seed_in_a_training_toml_is_refused_not_ignored(tmp_path):
+    text = (ROOT / "experiments" / "configs" / "thesis.toml").read_text()
+    assert "\n[env]\n" in text
+    (tmp_path / "c.toml").write_text(text.replace("\n[env]\n", "\n[env]\nseed = 5\n", 1))
+    with pytest.raises(ConfigError, match=r"\[env\] seed = 5 is not used by a training.*train --seed"):
+        load_config(tmp_path / "c.toml")
+
+
+def test_a_training_is_handed_only_a_scenario_it_can_save(tmp_path):
+    from sb3_tsc.runner import train
+
+    with pytest.raises(ConfigError, match="a training's scenario is a ScenarioConfig"):
+        train(TrainConfig(), tmp_path / "run", scenario=object())
+    assert not (tmp_path / "run").exists()

@@ -10,9 +10,8 @@ configuration (``EnvConfig.observation``, ``reward``, ``actions``): :mod:`~sb3_t
 :mod:`~sb3_tsc.env.rewards` and :mod:`~sb3_tsc.env.actions`; the thesis's are the defaults (11
 values per agent on the grid, the differential waiting time, 2 stages).
 
-(About 330 lines: the ParallelEnv contract in one class. Sensing, the zones' waiting and the
-turning counts live in :mod:`~sb3_tsc.env.measurement`, :mod:`~sb3_tsc.env.zones` and
-:mod:`~sb3_tsc.env.turns`.)
+Sensing, the zones' waiting and the turning counts live in :mod:`~sb3_tsc.env.measurement`,
+:mod:`~sb3_tsc.env.zones` and :mod:`~sb3_tsc.env.turns`.
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ from __future__ import annotations
 from sb3_tsc.lazy import lazy_attributes
 
 _WHERE = {
-    "EvalConfig": "config",
+    "EvalConfig": "eval_config",
     "ScenarioConfig": "config",
     "TrainConfig": "config",
     "load_config": "config",

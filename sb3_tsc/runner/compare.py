@@ -10,7 +10,7 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
-from sb3_tsc.runner.config import EvalConfig
+from sb3_tsc.runner.eval_config import EvalConfig
 from sb3_tsc.runner.evaluation import evaluate
 from sb3_tsc.runner.folders import run_folder
 

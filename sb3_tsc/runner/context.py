@@ -9,6 +9,7 @@ from typing import Any
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.modes import TrainingMode, training_mode
+from sb3_tsc.scenario import ScenarioConfig
 
 
 @dataclass
@@ -29,8 +30,6 @@ class TrainingRun:
         Show a progress bar per episode.
     echo:
         Print one line per finished episode.
-    scenario:
-        What to simulate (None: the run's grid with its train demand).
     factory:
         Builds the env stacks.
     """
@@ -41,8 +40,12 @@ class TrainingRun:
     checkpoint: Path | None
     progress: bool
     echo: bool
-    scenario: Any
     factory: EnvFactory
+
+    @property
+    def scenario(self) -> ScenarioConfig:
+        """What the run simulates: its saved scenario, or its grid with the train demand."""
+        return self.config.training_scenario()
 
     @property
     def mode(self) -> TrainingMode:

@@ -15,7 +15,8 @@ from sb3_tsc import __version__
 from sb3_tsc.controllers import make_controller as make_named_controller
 from sb3_tsc.errors import ConfigError, OutputError
 from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
-from sb3_tsc.runner.config import EvalConfig, TrainConfig
+from sb3_tsc.runner.config import TrainConfig
+from sb3_tsc.runner.eval_config import EvalConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.folders import run_folder
 from sb3_tsc.runner.modes import training_mode

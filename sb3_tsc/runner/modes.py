@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any, Callable
 
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.runner.config import ALGORITHMS, SHARED, EvalConfig, TrainConfig
+from sb3_tsc.runner.config import ALGORITHMS, SHARED, TrainConfig
+from sb3_tsc.runner.eval_config import EvalConfig
 
 ALGORITHM_KEY = "algorithm"
 """Runner-state key naming the learners' algorithm (absent in the checkpoints of DQN runs)."""

@@ -97,7 +97,7 @@ def train(
     resume: bool = False,
     progress: bool = True,
     echo: bool = True,
-    scenario: Any = None,
+    scenario: ScenarioConfig | None = None,
     episodes: int | None = None,
     factory: EnvFactory | None = None,
     learner_factory: LearnerFactory = make_learner,
@@ -117,9 +117,9 @@ def train(
     echo:
         Print one line per finished episode.
     scenario:
-        Train on this scenario instead of ``config``'s own: a ``ScenarioConfig`` becomes the run's
-        ``scenario`` (saved, so resuming and evaluating use it); a scenario object (e.g. a
-        ``FileScenario``) is not saved and must be passed again when resuming.
+        Train on this scenario instead of ``config``'s own: it becomes the run's ``scenario``,
+        saved with it, so resuming and evaluating rebuild it from the run folder alone. When
+        resuming, it is used only by a run saved without one.
     episodes:
         When resuming: train up to this many episodes in all (default: the run's own number).
     factory:
@@ -128,14 +128,18 @@ def train(
         Builds each independent DQN learner (default :func:`~sb3_tsc.learners.make_learner`).
     """
     run_dir = Path(run_dir)
-    if isinstance(scenario, ScenarioConfig) and config is not None:
-        config, scenario = replace(config, scenario=scenario), None
+    if scenario is not None and not isinstance(scenario, ScenarioConfig):
+        raise ConfigError(f"a training's scenario is a ScenarioConfig (saved with the run), not a {type(scenario).__name__}; describe it as ScenarioConfig(net=..., routes=...)")
+    if scenario is not None and config is not None:
+        config = replace(config, scenario=scenario)
     if not resume and config is None:
         raise ConfigError("no training configuration given")
     if resume and latest_checkpoint(run_dir) is None:
         raise ConfigError(no_checkpoint(run_dir))
     with run_folder(run_dir, "training", resume=resume):
         config, state, checkpoint = prepare_run(run_dir, config, resume, episodes)
+        if scenario is not None and config.scenario is None:
+            config = replace(config, scenario=scenario)  # a run saved before trainings kept their scenario
         mode = training_mode(config)  # before anything is written: a pair without a mode is refused
         if checkpoint is not None:
             mode.check_resume(state, checkpoint)
@@ -150,5 +154,5 @@ def train(
                 "the learners keep their initial weights: train longer or lower learner.learning_starts",
                 flush=True,
             )
-        run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, scenario, factory or EnvFactory())
+        run = TrainingRun(config, run_dir, state, checkpoint, progress, echo, factory or EnvFactory())
         return mode.train(run, learner_factory)

@@ -1,0 +1,47 @@
+"""The benchmark's command: parse the options, check the peer, then run the chosen sections in order."""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+from sb3_tsc.benchmark.memory import section_memory
+from sb3_tsc.benchmark.modes import section_modes
+from sb3_tsc.benchmark.networks import benchmark_networks
+from sb3_tsc.benchmark.options import make_parser
+from sb3_tsc.benchmark.parallel import section_cluster, section_parallel
+from sb3_tsc.benchmark.peer import peer_package
+from sb3_tsc.benchmark.scaling import section_scaling
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark with the options in ``argv`` (the command line's when None); 0 when done."""
+    p = make_parser()
+    args = p.parse_args(argv)
+    if args.peer == "sumo-rl" and "modes" not in args.skip:
+        try:
+            peer_package()  # checked now: the modes section needs it only after its networks are built
+        except SystemExit as exc:
+            p.error(str(exc))
+
+    import platform
+
+    import libsumo
+
+    print(f"sb3-tsc benchmark: Python {platform.python_version()}, {libsumo.getVersion()[1]}")
+    started = time.perf_counter()
+    if "modes" not in args.skip:
+        with tempfile.TemporaryDirectory() as folder:
+            networks = benchmark_networks(Path(folder), args.seconds, args.seed, args.peer == "sumo-rl")
+            section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl")
+    if "scaling" not in args.skip and args.scaling:
+        section_scaling(args.scaling, args.scaling_seconds, args.seed)
+    if "memory" not in args.skip:
+        section_memory(args.memory_seconds, args.seed)
+    if "parallel" not in args.skip:
+        section_parallel(args.sweep_runs, args.sweep_seconds, args.train_episodes, args.train_seconds, args.seed)
+    if "cluster" not in args.skip:
+        section_cluster(args.sweep_runs, args.sweep_seconds)
+    print(f"\nbenchmark wall time {time.perf_counter() - started:.0f} s")
+    return 0
