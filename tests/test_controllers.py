@@ -217,11 +217,12 @@ def test_holding_every_light_red_never_looks_better_than_max_pressure(tmp_path):
 class _LaneEnv:
     """Just what LaneMaxPressure reads: lights, the probe's lane index, halting counts, timers."""
 
-    def __init__(self, halting: dict[str, float], current: int = 0, must_switch: bool = False) -> None:
+    def __init__(self, halting: dict[str, float], current: int = 0, must_switch: bool = False, counts: dict[str, float] | None = None) -> None:
         from types import SimpleNamespace
 
         from sb3_tsc.env.topology import TrafficLightSpec
 
+        counts = counts or {}
         lanes = ["s_0", "s_1", "w_0", "n_out_0", "e_out_0", "e_out_1"]
         # link 0: s_0 -> n_out_0 (through); link 1: s_1 -> e_out_0 (left); link 2: w_0 -> e_out_1 (through)
         links = [(0, "s_0", "n_out_0"), (1, "s_1", "e_out_0"), (2, "w_0", "e_out_1")]
@@ -229,7 +230,9 @@ class _LaneEnv:
         spec = TrafficLightSpec("J", ["Ggr", "rGr", "rrG"], ["s_0", "s_1", "w_0"], {}, [], {}, [], [], {}, (0.0, 0.0), links=links)
         self.lights = {"J": spec}
         self.probe = SimpleNamespace(index={lane: k for k, lane in enumerate(lanes)})
-        self.snapshot = SimpleNamespace(lane_halting=np.array([halting.get(lane, 0.0) for lane in lanes]))
+        self.snapshot = SimpleNamespace(
+            lane_halting=np.array([halting.get(lane, 0.0) for lane in lanes]), lane_count=np.array([counts.get(lane, 0.0) for lane in lanes])
+        )
         self.timers = {"J": SimpleNamespace(stage=current, must_switch=must_switch)}
 
 
@@ -259,6 +262,24 @@ def test_lane_pressure_by_hand():
     assert mp.act(env) == {"J": 2}
     with pytest.raises(ConfigError, match="permissive_weight"):
         LaneMaxPressure(permissive_weight=1.5)
+
+
+def test_max_wave_by_hand():
+    from sb3_tsc.controllers import MaxWave
+
+    # what lies downstream does not count; a lane green in a stage counts once, permissive or not
+    env = _LaneEnv({}, counts={"s_0": 3, "s_1": 4, "w_0": 6, "n_out_0": 50, "e_out_1": 50})
+    wave = make_controller("max-wave")
+    assert isinstance(wave, MaxWave)
+    wave.reset(env)
+    # stage 0 (Ggr): s_0 + s_1 = 7; stage 1 (rGr): s_1 = 4; stage 2 (rrG): w_0 = 6
+    assert wave.stage_waves(env, "J") == [7.0, 4.0, 6.0] and wave.act(env) == {"J": 0}
+    env = _LaneEnv({}, current=0, must_switch=True, counts={"s_0": 3, "s_1": 4, "w_0": 6})
+    wave.reset(env)
+    assert wave.act(env) == {"J": 2}
+    env = _LaneEnv({}, current=2, counts={"s_0": 6, "w_0": 6})
+    wave.reset(env)
+    assert wave.act(env) == {"J": 2}  # a tie keeps the current stage
 
 
 def test_lane_max_pressure_reads_every_link_of_the_grid(lights):

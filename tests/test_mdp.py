@@ -80,6 +80,18 @@ def test_lanes_observation_on_a_crafted_state(grid_net, empty_routes):
     env.close()
 
 
+def test_time_features_keep_a_two_minute_scale_without_a_maximum_green(grid_net, empty_routes):
+    """A protocol without a maximum green (the benchmark maps': 3600 s) reads time over 120 s."""
+    from sb3_tsc.env import SignalTiming
+
+    env = crafted(grid_net, empty_routes, observation="lanes", timing=SignalTiming(max_green_s=3600.0))
+    obs, *_ = env.step(hold(env))
+    waited = sum(env.sim.api.vehicle.getAccumulatedWaitingTime(f"stopped{k}") for k in range(3))
+    assert obs["X11"][10] == pytest.approx(waited / (CAPACITY * 120), abs=1e-6)
+    assert obs["X11"][-1] == pytest.approx(5 / 120, abs=1e-6)
+    env.close()
+
+
 def test_pressure_observation_on_a_crafted_state(grid_net, empty_routes):
     env = crafted(grid_net, empty_routes, observation="pressure")
     obs, *_ = env.step(hold(env))

@@ -370,3 +370,27 @@ def test_committed_checkpoints_evaluate_as_before(tmp_path, run, trip_delay_s, t
     """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them."""
     summary = evaluate(checkpoint_config(ROOT / "results" / run, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
     assert summary["trip_delay_s"] == pytest.approx(trip_delay_s, rel=1e-12) and summary["throughput_veh_h"] == throughput
+
+
+def test_evaluating_best_evaluates_the_best_learners_not_the_latest(tmp_path):
+    run = tmp_path / "run"
+    train(config(episodes=3, validation_every=1), run, progress=False, echo=False, factory=FAKE)
+    best = json.loads((run / "best" / "best.json").read_text())
+    assert snapshot(run / "best" / "learners") != snapshot(latest_checkpoint(run) / "learners")  # validation 1 was best
+    # the same learners as an ordinary checkpoint folder: the latest one with best/'s learners in it
+    kept = tmp_path / "copy" / "checkpoints" / "episode-0001"
+    shutil.copytree(latest_checkpoint(run), kept)
+    shutil.rmtree(kept / "learners")
+    shutil.copytree(run / "best" / "learners", kept / "learners")
+    summaries = {}
+    for name, source in (("best", run / "best"), ("same", kept), ("latest", run)):
+        cfg = checkpoint_config(source)
+        summaries[name] = evaluate(cfg, tmp_path / name, progress=False, factory=FAKE)
+        saved = json.loads((tmp_path / name / "config.json").read_text())
+        summaries[name] = (saved["checkpoint"], saved["trained_episodes"], (tmp_path / name / "metrics.csv").read_text())
+    assert summaries["best"][0] == str(run / "best") and summaries["best"][1] == best["episodes_done"]
+    assert summaries["best"][2] == summaries["same"][2]  # the learners of the checkpoint best/ was copied from
+    assert summaries["latest"][1] == 3
+    (run / "best" / "best.json").unlink()
+    proc = cli("evaluate", "--checkpoint", str(run / "best"), "--out", str(tmp_path / "x"))
+    one_line_exit_2(proc, "holds no best learners")

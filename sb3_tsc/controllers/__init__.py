@@ -1,4 +1,5 @@
-"""Rule-based controllers: Max Pressure (on edges, the thesis's; on lanes), fixed time and random.
+"""Rule-based controllers: Max Pressure (on edges, the thesis's; on lanes), greedy by the largest wave,
+fixed time, random, and the network's own programs run by SUMO.
 
 A controller reads the environment's public state (queues, turning proportions, stage timers)
 and returns one stage request per agent; the environment applies the same min/max green and
@@ -8,6 +9,7 @@ yellow rules to every controller.
 from sb3_tsc.controllers.base import Controller
 from sb3_tsc.controllers.fixed_time import FixedTime
 from sb3_tsc.controllers.max_pressure import LaneMaxPressure, MaxPressure
+from sb3_tsc.controllers.max_wave import MaxWave
 from sb3_tsc.controllers.random_stage import RandomStage
 from sb3_tsc.controllers.sumo_program import SumoProgram
 from sb3_tsc.errors import ConfigError
@@ -15,6 +17,7 @@ from sb3_tsc.errors import ConfigError
 CONTROLLERS = {
     "max-pressure": MaxPressure,
     "max-pressure-lane": LaneMaxPressure,
+    "max-wave": MaxWave,
     "fixed-time": FixedTime,
     "random": RandomStage,
     "sumo-static": lambda: SumoProgram("static"),
@@ -32,4 +35,4 @@ def make_controller(name: str, **kwargs) -> Controller:
     return cls(**kwargs)
 
 
-__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "FixedTime", "RandomStage", "SumoProgram", "CONTROLLERS", "make_controller"]
+__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "MaxWave", "FixedTime", "RandomStage", "SumoProgram", "CONTROLLERS", "make_controller"]

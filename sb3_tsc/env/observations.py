@@ -15,7 +15,9 @@ timers) into every live agent's vector:
   minus those on the outgoing one, over the incoming zone's capacity and clipped to [-1, 1]; then
   the stage one-hot and elapsed time. ``|movements| + |stages| + 1`` values.
 
-Lanes are in the order of the light's controlled links; movements in the light's order.
+Lanes are in the order of the light's controlled links; movements in the light's order. "The
+maximum green" in these scales is capped at :data:`TIME_SCALE_CAP_S` (a protocol without a maximum
+green, such as the benchmark maps', would otherwise squeeze the time features to 0).
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ import gymnasium
 import numpy as np
 
 from sb3_tsc.errors import ConfigError
+
+TIME_SCALE_CAP_S = 120.0
+"""Longest time scale of the time features (s)."""
 
 
 class Observation:
@@ -46,7 +51,9 @@ class Observation:
         self.index = env.probe.index
         self.lights = env.lights
         self.capacity_veh = env.config.detection_range_m / env.config.vehicle_footprint_m
-        self.max_green_s = env.config.timing.max_green_s
+        # time features run from 0 to 1 over the maximum green, or over TIME_SCALE_CAP_S when the
+        # maximum green is longer (a protocol without one): a stage's age and the waiting stay legible
+        self.time_scale_s = min(env.config.timing.max_green_s, TIME_SCALE_CAP_S)
         self.sizes = {a: self.size(spec) + spec.n_stages + 1 for a, spec in env.lights.items()}
 
     def size(self, spec: Any) -> int:
@@ -67,7 +74,7 @@ class Observation:
             timer = env.timers[agent]
             stage = np.zeros(self.lights[agent].n_stages + 1)
             stage[timer.stage] = 1.0
-            stage[-1] = min(timer.elapsed_s, self.max_green_s) / self.max_green_s
+            stage[-1] = min(timer.elapsed_s, self.time_scale_s) / self.time_scale_s
             out[agent] = np.concatenate([self.lane_values(env, agent), stage]).astype(np.float32)
         return out
 
@@ -107,7 +114,7 @@ class ThesisObservation(Observation):
         for agent, timer in env.timers.items():
             start, end, n_lanes = self.bounds[agent]
             flat[start + 2 * n_lanes + timer.stage] = 1.0
-            flat[end - 1] = min(timer.elapsed_s, self.max_green_s) / self.max_green_s
+            flat[end - 1] = min(timer.elapsed_s, self.time_scale_s) / self.time_scale_s
         flat32 = flat.astype(np.float32)
         return {a: flat32[self.bounds[a][0] : self.bounds[a][1]].copy() for a in env.agents}
 
@@ -136,7 +143,7 @@ class LaneObservation(Observation):
             [
                 snap.lane_count[lanes] / self.capacity_veh,
                 snap.lane_halting[lanes] / self.capacity_veh,
-                waits / (self.capacity_veh * self.max_green_s),
+                waits / (self.capacity_veh * self.time_scale_s),
                 mean_speed / self.limits[agent],
             ],
             axis=1,

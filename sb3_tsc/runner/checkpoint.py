@@ -37,6 +37,7 @@ from sb3_tsc.runner import state_codec
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.modes import saved_mode, training_mode
 STATE_FILE, ARRAYS_FILE, LEGACY_FILE = "runner_state.json", "runner_state.npz", "runner_state.pkl"
+BEST_FILE = "best.json"
 CONVERT = "python -m sb3_tsc.runner.checkpoint convert"
 _NAME = re.compile(r"episode-\d{4,}")
 
@@ -130,11 +131,24 @@ def latest_checkpoint(run_dir: Path) -> Path | None:
     return None
 
 
+def is_best_folder(path: Path) -> bool:
+    """True for a run's ``best/`` folder: the learners of its best validation and ``best.json``."""
+    return (path / BEST_FILE).is_file() and (path / "learners").is_dir()
+
+
 def resolve_checkpoint(path: str | Path) -> Path:
-    """Accept a run folder, its ``checkpoints/`` folder or one checkpoint folder."""
+    """Accept a run folder (its latest checkpoint), its ``checkpoints/`` folder, one checkpoint
+    folder, or its ``best/`` folder (the learners of the best validation)."""
     path = Path(path)
     if path.is_dir() and _NAME.fullmatch(path.name) and _whole(path):
         return path
+    if path.is_dir() and is_best_folder(path):
+        return path
+    if path.name == "best" and (path.parent / "checkpoints").is_dir():
+        raise ConfigError(
+            f"'{path}' holds no best learners (best.json and learners/): a run keeps them only when it validates "
+            "(--validation-every K); give the run folder to evaluate its latest checkpoint"
+        )
     for candidate in (path, path.parent):
         found = latest_checkpoint(candidate)
         if found is not None:
@@ -149,6 +163,8 @@ _UNREADABLE = (pickle.UnpicklingError, EOFError, AttributeError, ImportError, In
 def load_runner_state(checkpoint: Path) -> dict[str, Any]:
     """The runner state of a checkpoint folder (plain data: nothing in it can run code)."""
     path = Path(checkpoint) / STATE_FILE
+    if not path.is_file() and is_best_folder(Path(checkpoint)):
+        return best_state(Path(checkpoint))
     if not path.is_file():
         _whole(Path(checkpoint))  # a legacy checkpoint: say how to convert it
     try:
@@ -159,6 +175,23 @@ def load_runner_state(checkpoint: Path) -> dict[str, Any]:
     if not isinstance(state, dict) or not isinstance(state.get("config"), dict) or not isinstance(done, int) or isinstance(done, bool) or done < 0:
         raise CheckpointError(f"'{path}' is not a runner state of sb3-tsc (it needs a config table and episodes_done); give a checkpoint folder written by train")
     return state
+
+
+def best_state(best: Path) -> dict[str, Any]:
+    """What evaluating a ``best/`` folder needs of a runner state: the run's configuration (from
+    its latest checkpoint beside ``best/``) and the episodes trained when it was kept (``best.json``)."""
+    latest = latest_checkpoint(best.parent)
+    try:
+        kept = json.loads((best / BEST_FILE).read_text())
+        done = kept["episodes_done"]
+        if latest is None:
+            raise FileNotFoundError("the run has no checkpoint beside best/")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(
+            f"the best learners in '{best}' cannot be matched to their run ({type(exc).__name__}: {exc}); "
+            "they need best.json and the run's checkpoints/ beside best/; evaluate a checkpoint of the run instead"
+        ) from None
+    return {"config": load_runner_state(latest)["config"], "episodes_done": done, "best_validation": kept}
 
 
 def saved_config(state: dict[str, Any], checkpoint: Path) -> TrainConfig:

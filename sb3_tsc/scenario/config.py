@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
+from sb3_tsc.scenario.benchmark_maps import benchmark_map, map_sumocfg
 from sb3_tsc.scenario.demand import DemandSchedule, schedule_by_name
 from sb3_tsc.scenario.grid import GridSpec
 from sb3_tsc.scenario.departures import last_departure_s
@@ -35,6 +36,9 @@ class ScenarioConfig:
         :data:`~sb3_tsc.scenario.demand.READINGS`) or scaled (default: as the schedule says).
     net, routes, sumocfg:
         Your own network and route files, or a ``.sumocfg``, instead of the grid.
+    benchmark_map:
+        One of the field's benchmark maps instead (RESCO's, :data:`~sb3_tsc.scenario.benchmark_maps.RESCO_MAPS`),
+        fetched at first use; saved by name, so a run folder moves between machines.
     reality:
         A stand-in for the real world: driver behaviour and demand perturbed, seeded (a
         :class:`~sb3_tsc.scenario.reality.RealityConfig` or its settings as a dict; None: none).
@@ -52,6 +56,7 @@ class ScenarioConfig:
     net: str | None = None
     routes: tuple[str, ...] = ()
     sumocfg: str | None = None
+    benchmark_map: str | None = None
     reality: RealityConfig | None = None
     randomise: RealityRanges | None = None
 
@@ -64,6 +69,10 @@ class ScenarioConfig:
         if self.reality is not None and self.randomise is not None:
             raise ConfigError("scenario has both reality and randomise; give one (randomise draws a reality per episode)")
         object.__setattr__(self, "routes", tuple(str(r) for r in self.routes))
+        if self.benchmark_map is not None:
+            benchmark_map(self.benchmark_map)  # the name is checked; the files are fetched at first use
+            if self.net or self.sumocfg or self.routes:
+                raise ConfigError("--map is a whole scenario; drop --net/--routes/--sumocfg or --map")
         if self.probabilities is not None:
             if not all(isinstance(p, numbers.Real) and not isinstance(p, bool) and math.isfinite(p) for p in self.probabilities):
                 raise ConfigError(f"scenario setting probabilities={list(self.probabilities)!r} holds a value that is not a number; give probabilities in [0, 1]")
@@ -81,7 +90,12 @@ class ScenarioConfig:
 
     @property
     def uses_files(self) -> bool:
-        return bool(self.net or self.sumocfg)
+        return bool(self.net or self.sumocfg or self.benchmark_map)
+
+    @property
+    def sumocfg_file(self) -> str | None:
+        """The ``.sumocfg`` simulated: the one given, or the benchmark map's (fetched now)."""
+        return str(map_sumocfg(self.benchmark_map)) if self.benchmark_map else self.sumocfg
 
     def horizon(self) -> tuple[float, str] | None:
         """The episode length the scenario's own files give, with where it comes from: the
@@ -90,12 +104,12 @@ class ScenarioConfig:
         """
         if not self.uses_files:
             return None
-        begin = 0.0
-        if self.sumocfg:
-            begin, end = sumocfg_times(self.sumocfg)
+        begin, sumocfg = 0.0, self.sumocfg_file
+        if sumocfg:
+            begin, end = sumocfg_times(sumocfg)
             if end is not None:
                 return end - begin, "the .sumocfg's begin to end"
-        routes = [*self.routes, *(sumocfg_route_files(self.sumocfg) if self.sumocfg else [])]
+        routes = [*self.routes, *(sumocfg_route_files(sumocfg) if sumocfg else [])]
         last = last_departure_s(routes)
         if last is None or last <= begin:
             return None
@@ -104,7 +118,7 @@ class ScenarioConfig:
     def build(self) -> GridScenario | FileScenario:
         """The scenario object (files are checked here)."""
         if self.uses_files:
-            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg, reality=self.reality, randomise=self.randomise)
+            return FileScenario(net_file=self.net, route_files=list(self.routes), sumocfg=self.sumocfg_file, reality=self.reality, randomise=self.randomise)
         demand = DemandSchedule("custom", self.probabilities) if self.probabilities else schedule_by_name(self.demand)
         changes = {k: v for k, v in (("reading", self.reading), ("scale", self.demand_scale)) if v is not None}
         if changes:
@@ -120,6 +134,8 @@ class ScenarioConfig:
                 del d[name]  # a run without one saves the configuration it always saved
             else:
                 d[name] = getattr(self, name).to_dict()
+        if self.benchmark_map is None:
+            del d["benchmark_map"]
         return d
 
     @classmethod
