@@ -11,13 +11,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sb3_tsc.controllers import WARMUP_CONTROLLERS
 from sb3_tsc.env import EnvConfig, SignalTiming
 from sb3_tsc.env.actions import ACTIONS
 from sb3_tsc.env.actions import SYNONYMS as ACTION_SYNONYMS
 from sb3_tsc.env.observations import OBSERVATIONS
 from sb3_tsc.env.rewards import REWARDS
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.runner.config import ScenarioConfig, TrainConfig
+from sb3_tsc.runner.config import ScenarioConfig, TrainConfig, merged
+from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS, benchmark_map
 from sb3_tsc.runner.eval_config import EvalConfig
 
 ENV, TIMING, SCENARIO, EVAL = EnvConfig(), SignalTiming(), ScenarioConfig(), EvalConfig()
@@ -77,9 +79,23 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--net", help="your own SUMO network (.net.xml) instead of the built-in grid")
     g.add_argument("--routes", nargs="+", help="route/trip files for --net")
     g.add_argument("--sumocfg", help="a SUMO configuration instead of --net/--routes")
+    g.add_argument(
+        "--map",
+        choices=list(RESCO_MAPS),
+        metavar="NAME",
+        help=f"one of the field's benchmark maps (RESCO's: {', '.join(RESCO_MAPS)}), fetched at first use, run under its protocol "
+        "(its control step and yellow, its hour, no warm-up, no drops; options given here override it)",
+    )
     g.add_argument("--reality", metavar="TOML", help="a stand-in for the real network: a TOML file of reality settings (drivers, demand, detectors; see docs/your-own-network.md)")
     t = p.add_argument_group("signals and SUMO")
-    t.add_argument("--warmup-s", type=float, help=f"Max Pressure warm-up before control and metrics (default {ENV.warmup_s:g})")
+    t.add_argument("--warmup-s", type=float, help=f"warm-up before control and metrics (default {ENV.warmup_s:g})")
+    t.add_argument(
+        "--warmup-controller",
+        choices=list(WARMUP_CONTROLLERS),
+        metavar="NAME",
+        help=f"who runs the warm-up: {', '.join(WARMUP_CONTROLLERS)} (default: {ENV.warmup_controller} on the built-in grid, "
+        "as the thesis; sumo-static, the network's own program, on --net/--sumocfg)",
+    )
     t.add_argument("--min-green-s", type=float, help=f"(default {TIMING.min_green_s:g})")
     t.add_argument("--yellow-s", type=float, help=f"yellow of every light (default: each light's program's, else {TIMING.yellow_s:g})")
     t.add_argument("--all-red-s", type=float, help=f"all-red of every light (default: each light's program's, else {TIMING.all_red_s:g})")
@@ -110,7 +126,9 @@ def env_changes(args: argparse.Namespace) -> dict[str, Any]:
     changes = given(episode_s=args.seconds)
     timing = given(max_green_s=args.max_green_s)
     if hasattr(args, "warmup_s"):  # commands with the signal options
-        changes.update(given(warmup_s=args.warmup_s, backend=args.backend, gui=args.gui or None))
+        changes.update(given(warmup_s=args.warmup_s, backend=args.backend, gui=args.gui or None, warmup_controller=args.warmup_controller))
+        if args.warmup_controller is None and (args.net or args.sumocfg):
+            changes["warmup_controller"] = "sumo-static"  # your own network warms up under its own program
         if args.max_depart_delay_s is not None:
             changes["max_depart_delay_s"] = max_depart_delay(args.max_depart_delay_s)
         timing.update(
@@ -125,10 +143,10 @@ def env_changes(args: argparse.Namespace) -> dict[str, Any]:
 
 def scenario_options(args: argparse.Namespace) -> dict[str, Any]:
     """The scenario options given on the command line (grid options with your own files are refused)."""
-    if args.net or args.sumocfg:
+    if args.net or args.sumocfg or args.map:
         grid = [f"--{k}" for k in ("rows", "cols", "demand") if getattr(args, k) is not None]
         if grid:
-            raise ConfigError(f"{', '.join(grid)} apply to the built-in grid, not to --net/--sumocfg; drop them")
+            raise ConfigError(f"{', '.join(grid)} apply to the built-in grid, not to --net/--sumocfg/--map; drop them")
     return given(
         rows=args.rows,
         cols=args.cols,
@@ -139,9 +157,15 @@ def scenario_options(args: argparse.Namespace) -> dict[str, Any]:
         net=args.net,
         routes=args.routes,
         sumocfg=args.sumocfg,
+        benchmark_map=args.map,
         reality=settings_file(args.reality, "reality"),
         randomise=settings_file(getattr(args, "randomise", None), "randomise"),
     )
+
+
+def map_protocol(args: argparse.Namespace) -> dict[str, Any]:
+    """The env settings of ``--map``'s protocol (none without ``--map``); options given override them."""
+    return benchmark_map(args.map).env_settings() if getattr(args, "map", None) else {}
 
 
 def settings_file(path: str | None, table: str) -> dict[str, Any] | None:
@@ -177,7 +201,7 @@ def eval_config(args: argparse.Namespace, **defaults: Any) -> EvalConfig:
     horizon = scenario_horizon(scenario, args)
     if horizon is not None:
         defaults = {**defaults, "episode_s": horizon}
-    env = EnvConfig.from_dict({**defaults, **env_changes(args), **given(seed=args.seed)})
+    env = EnvConfig.from_dict(merged(merged(defaults, map_protocol(args)), {**env_changes(args), **given(seed=args.seed)}))
     cycle = {} if args.cycle_s is None else {"cycle_s": None if args.cycle_s == "program" else args.cycle_s}
     return EvalConfig(env=env, scenario=scenario, **given(controller=getattr(args, "controller", None)), **cycle)
 

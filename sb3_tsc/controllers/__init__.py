@@ -26,6 +26,16 @@ CONTROLLERS = {
 }
 
 
+WARMUP_CONTROLLERS = ("max-pressure", "max-pressure-lane", "max-wave", "fixed-time", "sumo-static")
+"""The controllers that may run an episode's warm-up (``EnvConfig.warmup_controller``)."""
+
+
+def check_warmup_controller(name: str) -> None:
+    """Refuse, in one line, a warm-up controller that is not one of :data:`WARMUP_CONTROLLERS`."""
+    if name not in WARMUP_CONTROLLERS:
+        raise ConfigError(f"unknown warm-up controller '{name}'; choose one of {', '.join(WARMUP_CONTROLLERS)} (--warmup-controller)")
+
+
 def make_controller(name: str, **kwargs) -> Controller:
     """Build a controller by its CLI name."""
     try:
@@ -35,4 +45,4 @@ def make_controller(name: str, **kwargs) -> Controller:
     return cls(**kwargs)
 
 
-__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "MaxWave", "FixedTime", "RandomStage", "SumoProgram", "CONTROLLERS", "make_controller"]
+__all__ = ["Controller", "MaxPressure", "LaneMaxPressure", "MaxWave", "FixedTime", "RandomStage", "SumoProgram", "CONTROLLERS", "WARMUP_CONTROLLERS", "check_warmup_controller", "make_controller"]

@@ -27,8 +27,12 @@ class EnvConfig:
     episode_s:
         Simulated seconds per episode, warm-up included (thesis: 20000).
     warmup_s:
-        Seconds at the start of each episode under Max Pressure, before agents act and before
-        metrics are recorded (thesis: 300).
+        Seconds at the start of each episode under the warm-up controller, before agents act and
+        before metrics are recorded (thesis: 300).
+    warmup_controller:
+        Who runs the warm-up, by controller name: ``max-pressure`` (default, the thesis's),
+        ``max-pressure-lane``, ``max-wave``, ``fixed-time`` or ``sumo-static`` (the network's own
+        program; the command line's default on your own files).
     detection_range_m:
         Sensing distance upstream of the stop line (thesis: 150). Where an approach is shorter,
         the zone continues upstream across unsignalised junctions into the lanes feeding it (a
@@ -76,6 +80,7 @@ class EnvConfig:
     timing: SignalTiming = field(default_factory=SignalTiming)
     episode_s: float = 20000.0
     warmup_s: float = 300.0
+    warmup_controller: str = "max-pressure"
     detection_range_m: float = 150.0
     vehicle_footprint_m: float = 7.0
     max_depart_delay_s: float | None = 120.0
@@ -131,6 +136,8 @@ class EnvConfig:
         for name, default in MDP_DEFAULTS.items():
             if d[name] == default:  # a run with the thesis's MDP saves the configuration it always saved
                 del d[name]
+        if self.warmup_controller == "max-pressure":
+            del d["warmup_controller"]  # the default: configurations saved before stay the same
         return d
 
     @classmethod

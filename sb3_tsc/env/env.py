@@ -36,7 +36,7 @@ from sb3_tsc.env.sensing import fit_detectors
 from sb3_tsc.env.signals import StageTimer, check_whole_steps
 from sb3_tsc.env.simulation import Simulation, episode_options
 from sb3_tsc.env.stage_program import PROGRAM_ID as STAGE_PROGRAM_ID
-from sb3_tsc.env.stage_program import light_clearance, stage_program, write_stage_programs
+from sb3_tsc.env.stage_program import light_clearance, stage_program, take_back, write_stage_programs
 from sb3_tsc.env.topology import TrafficLightSpec, read_traffic_lights
 from sb3_tsc.env.turns import TurnCounter
 from sb3_tsc.env.zones import ZoneWaiting, zone_mean_waits
@@ -57,7 +57,8 @@ class TrafficSignalEnv(ParallelEnv):
         Folder for generated inputs and SUMO's trip output; a temporary folder by default.
     warmup_controller:
         Controller run during the warm-up (``reset(env)``, ``act(env)``); needed when
-        ``config.warmup_s > 0``. :func:`sb3_tsc.runner.make_env` supplies Max Pressure.
+        ``config.warmup_s > 0``. :func:`sb3_tsc.runner.make_env` supplies the one
+        ``config.warmup_controller`` names.
     render_mode:
         ``"human"`` shows the run in ``sumo-gui``.
     tripinfo:
@@ -193,6 +194,8 @@ class TrafficSignalEnv(ParallelEnv):
         while self.elapsed_s + 1e-9 < self.config.warmup_s:
             self._advance(self.warmup_controller.act(self))
             self._read()
+        if self._released:  # SUMO ran the network's program through the warm-up: the agents take over
+            self.timers, self._released = take_back(api, self.lights, self.config.timing), False
         self._count_turns = False  # until a controller asks for them (count_turns)
         self.reward.reset(self)
         obs = self._observe_all()

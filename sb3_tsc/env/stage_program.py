@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.env.signals import SignalTiming, transition_states
+from sb3_tsc.env.signals import SignalTiming, StageTimer, transition_states
 from sb3_tsc.errors import ConfigError
 
 PROGRAM_ID = "sb3-tsc-stages"
@@ -87,3 +87,18 @@ def light_clearance(spec: Any, timing: SignalTiming, from_program: bool) -> tupl
             "or --yellow-s/--all-red-s (clearance_from_program = false) to use your own clearance"
         )
     return yellow, all_red
+
+
+def take_back(api: Any, lights: dict[str, Any], timing: SignalTiming) -> dict[str, StageTimer]:
+    """Put every light back on the env's program after SUMO ran its own (a warm-up under the
+    network's program): each at the stage closest to the state it shows now (most links green
+    in both), that stage starting afresh; return the new timers."""
+    timers = {}
+    for light, spec in lights.items():
+        now = api.trafficlight.getRedYellowGreenState(light)
+        shared = [sum(a in "Gg" and b in "Gg" for a, b in zip(now, stage)) for stage in spec.stages]
+        stage = shared.index(max(shared))
+        api.trafficlight.setProgram(light, PROGRAM_ID)
+        api.trafficlight.setPhase(light, stage)  # the stages are the program's first phases
+        timers[light] = StageTimer(spec.n_stages, timing, initial_stage=stage)
+    return timers

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from sb3_tsc.controllers import check_warmup_controller
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 from sb3_tsc.learners.config import LearnerConfig, PPOConfig
@@ -135,6 +136,7 @@ class TrainConfig:
                 raise ConfigError(f"episodes={self.episodes} is not a multiple of sim_workers={self.sim_workers}; K workers run K episodes at a time")
             if self.algorithm == "dqn" and not self.learner.per.enabled:
                 raise ConfigError("sim_workers > 1 needs prioritized replay (per.enabled = true) to keep one replay stream per worker")
+        check_warmup_controller(self.env.warmup_controller)
         if self.env.seed != EnvConfig().seed:
             raise ConfigError(
                 f"[env] seed = {self.env.seed} is not used by a training: every episode's SUMO seed comes from the run's seed; "

@@ -24,7 +24,7 @@ from typing import Any, Callable
 
 from pettingzoo import ParallelEnv
 
-from sb3_tsc.controllers import MaxPressure
+from sb3_tsc.controllers import check_warmup_controller, make_controller
 from sb3_tsc.env import EnvConfig, SensingNoise, TrafficSignalEnv
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.runner.config import TrainConfig
@@ -70,6 +70,18 @@ def shared_vec_env(env: ParallelEnv, agent_id_feature: bool):
 
     vec = supersuit.pettingzoo_env_to_vec_env_v1(pad_for_sharing(env, agent_id_feature))
     return supersuit.concat_vec_envs_v1(vec, 1, num_cpus=0, base_class="stable_baselines3")
+
+
+NAMED_WARMUP = "named"
+"""The factory's default warm-up: the controller the env settings name."""
+
+
+def named_warmup(config: EnvConfig) -> Any:
+    """The warm-up controller ``config.warmup_controller`` names (None without a warm-up)."""
+    if config.warmup_s <= 0:
+        return None
+    check_warmup_controller(config.warmup_controller)
+    return make_controller(config.warmup_controller)
 
 
 def as_scenario(scenario: Any) -> Any:
@@ -129,15 +141,19 @@ class EnvFactory:
         a ParallelEnv with the attributes the runner reads (``neighbours``, ``step_metrics``,
         ``episode_seed``, ``time_s``). Tests hand in a fake env without SUMO.
     warmup_controller:
-        Makes the controller that runs the warm-up (default Max Pressure); None for none.
+        Makes the controller that runs the warm-up (default: the one the env settings name,
+        ``EnvConfig.warmup_controller``); None for none.
     """
 
     env_class: Callable[..., Any] = TrafficSignalEnv
-    warmup_controller: Callable[[], Any] | None = MaxPressure
+    warmup_controller: Callable[[], Any] | None | str = NAMED_WARMUP
 
     def env(self, scenario: Any, config: EnvConfig, work_dir: str | Path | None = None, tripinfo: bool = True) -> Any:
         """The simulation env alone (rule-based controllers)."""
-        warmup = self.warmup_controller() if self.warmup_controller is not None else None
+        if self.warmup_controller == NAMED_WARMUP:
+            warmup = named_warmup(config)
+        else:
+            warmup = self.warmup_controller() if self.warmup_controller is not None else None
         return self.env_class(as_scenario(scenario), env_config_for(scenario, config), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)
 
     def training(self, config: TrainConfig, work_dir: str | Path, scenario: Any = None, first_episode: int = 0) -> TrainingStack:
@@ -178,7 +194,8 @@ def make_env(
     tripinfo:
         Write SUMO's trip output (for trip-level delay).
     warmup_controller:
-        Controller of the warm-up (default: a new Max Pressure).
+        Controller of the warm-up (default: the one ``config.warmup_controller`` names).
     """
-    warmup = warmup_controller if warmup_controller is not None else MaxPressure()
-    return TrafficSignalEnv(as_scenario(scenario), env_config_for(scenario, config or EnvConfig()), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)
+    config = config or EnvConfig()
+    warmup = warmup_controller if warmup_controller is not None else named_warmup(config)
+    return TrafficSignalEnv(as_scenario(scenario), env_config_for(scenario, config), work_dir=work_dir, warmup_controller=warmup, tripinfo=tripinfo)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.controllers import CONTROLLERS
+from sb3_tsc.controllers import CONTROLLERS, check_warmup_controller
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError, check_setting_types
 from sb3_tsc.runner.config import TrainConfig, merged, nested_from_dict, nested_to_dict
@@ -58,6 +58,7 @@ class EvalConfig:
         check_setting_types(self, "evaluation")
         if self.checkpoint is None and self.controller not in CONTROLLER_NAMES:
             raise ConfigError(f"unknown controller '{self.controller}'; choose one of {', '.join(CONTROLLER_NAMES)}")
+        check_warmup_controller(self.env.warmup_controller)
         if self.cycle_s is not None and not self.cycle_s > 0:
             raise ConfigError(f"cycle_s={self.cycle_s} is not positive; give a cycle length > 0 s")
         if self.checkpoint is not None:

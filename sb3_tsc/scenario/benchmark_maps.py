@@ -7,7 +7,8 @@ pinned version, or downloads that wheel with pip (no install), into a cache fold
 
 Each map's protocol is data beside its name (:data:`RESCO_MAPS`): the control step and yellow
 RESCO uses on it; every map runs its ``.sumocfg``'s own hour with no warm-up, no vehicle dropped
-at the entrance and no teleport (RESCO's ``map_config``).
+at the entrance and no teleport (RESCO's ``map_config``), and with one rule RESCO does not have: a
+maximum green (:data:`MAX_GREEN_S`).
 """
 
 from __future__ import annotations
@@ -25,7 +26,12 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 
 SUMO_RL_VERSION = "1.4.5"
-PROTOCOL_HOUR_S = 3600.0
+MAX_GREEN_S = 60.0
+"""The one rule added to the benchmark's protocol: no stage longer than this (the thesis's maximum
+green, as real controllers have one). Without it a greedy controller can hold a busy approach
+green for the whole hour while a side street waits (ingolstadt21: 227 s trip delay under
+max-wave against 92 s with it).
+"""
 CACHE_ENV = "SB3_TSC_CACHE"
 """Environment variable naming the cache folder (default ``~/.cache/sb3-tsc``)."""
 
@@ -51,8 +57,8 @@ class BenchmarkMap:
 
     def env_settings(self) -> dict[str, Any]:
         """The protocol as environment settings (``EnvConfig.from_dict`` form): the map's control
-        step and yellow, no all-red, a stage kept at least one control step and at most the hour
-        (the benchmark has no minimum or maximum green), no warm-up, no vehicle dropped, no
+        step and yellow, no all-red, a stage kept at least one control step (the benchmark has no
+        minimum green) and at most :data:`MAX_GREEN_S`, no warm-up, no vehicle dropped, no
         teleport, the yellow given rather than the programs' own."""
         return {
             "warmup_s": 0.0,
@@ -64,7 +70,7 @@ class BenchmarkMap:
                 "yellow_s": self.yellow_s,
                 "all_red_s": 0.0,
                 "min_green_s": self.control_step_s,
-                "max_green_s": PROTOCOL_HOUR_S,
+                "max_green_s": MAX_GREEN_S,
             },
         }
 
