@@ -12,10 +12,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sb3_tsc.cli.options import default_out, env_changes, eval_config, given, scenario_horizon, scenario_options
+from sb3_tsc.cli.options import default_out, env_changes, eval_config, given, map_protocol, scenario_horizon, scenario_options
 from sb3_tsc.env import EnvConfig
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.runner.config import ScenarioConfig, TrainConfig
+from sb3_tsc.runner.config import ScenarioConfig, TrainConfig, merged
 from sb3_tsc.runner.eval_config import DEFAULT_COMPARE_SECONDS, EvalConfig
 
 DEFAULT_CONFIG_NAME = "thesis.toml"
@@ -33,9 +33,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         stray = [f"--{k.replace('_', '-')}" for k, v in vars(args).items() if k in ("controller", "cycle_s", "rows", "cols", "probabilities") and v is not None]
         if stray:
             raise ConfigError(f"{', '.join(stray)} do not apply to --checkpoint (the learners fix the grid and act themselves); drop them")
-        env = {**env_changes(args), **given(seed=args.seed)}
+        env = merged(map_protocol(args), {**env_changes(args), **given(seed=args.seed)})
         options = scenario_options(args)
-        scenario = ScenarioConfig(**options) if options.keys() & {"net", "sumocfg"} else None
+        scenario = ScenarioConfig(**options) if options.keys() & {"net", "sumocfg", "benchmark_map"} else None
         config = checkpoint_config(args.checkpoint, demand=args.demand, scenario=scenario, env=env)
         if scenario is None and options.keys() & {"reading", "demand_scale", "reality"}:
             changes = given(reading=args.reading, demand_scale=args.demand_scale, reality=options.get("reality"))
@@ -64,7 +64,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
 
     options = {k: v for k, v in scenario_options(args).items() if k not in ("rows", "cols", "demand")}
     scenario = ScenarioConfig(**options) if options else None
-    env = {**env_changes(args), **given(observation=args.observation, reward=args.reward, actions=args.actions)}
+    env = merged(map_protocol(args), {**env_changes(args), **given(observation=args.observation, reward=args.reward, actions=args.actions)})
     horizon = scenario_horizon(scenario, args) if scenario is not None else None
     if horizon is not None:
         env["episode_s"] = horizon
@@ -170,6 +170,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from sb3_tsc.reproduce.report import write_reports
 
     plan = load_plan(args.plan)  # checked whole: a bad plan stops here, before any run
+    if "resco" in args.experiments and (args.net or args.sumocfg or args.routes):
+        raise ConfigError("reproduce resco runs RESCO's own maps; drop --net/--routes/--sumocfg, or run the other experiments without resco")
     if args.net or args.sumocfg:  # every run of the plan on your own files instead of the grid
         ScenarioConfig(**given(net=args.net, routes=args.routes, sumocfg=args.sumocfg)).build()  # checked before anything runs
         plan = plan.on_files(
@@ -199,7 +201,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         workers = "one local worker per core" if args.executor == "local" else "a Ray worker per cluster CPU"
     trains = any(run.kind == "train" for run in runs)
-    print(f"{len(runs)} runs, {scale.describe(training=trains)}, {workers}, into {out}", flush=True)
+    described = plan.section("resco").describe(scale) if args.experiments == ["resco"] else scale.describe(training=trains)
+    print(f"{len(runs)} runs, {described}, {workers}, into {out}", flush=True)
     idle = never_learning(runs, out, args.configs)
     if idle:
         print(f"note: at this scale {idle} of the trainings never start learning (learning_starts not reached): their learners keep "

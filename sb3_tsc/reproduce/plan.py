@@ -16,6 +16,7 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.reproduce.checks import SEE, entries, from_table, frozen, number, shown, text
+from sb3_tsc.reproduce.resco_plan import RescoPlan
 from sb3_tsc.reproduce.search_plan import SearchPlan
 from sb3_tsc.reproduce.sim2real_plan import Sim2RealPlan
 from sb3_tsc.reproduce.sections import (
@@ -103,6 +104,7 @@ SECTIONS: dict[str, type] = {
     "networks": NetworksPlan,
     "sim2real": Sim2RealPlan,
     "search": SearchPlan,
+    "resco": RescoPlan,
 }
 """Each experiment's table of the plan (absent tables are None: their experiments cannot run)."""
 
@@ -117,7 +119,7 @@ class Plan:
         Scale name -> :class:`Scale` (``--scale``).
     scenario:
         What every run simulates.
-    calibration, weights, training, testing, fullscale, sensitivity, tsne, networks, sim2real, search:
+    calibration, weights, training, testing, fullscale, sensitivity, tsne, networks, sim2real, search, resco:
         Each experiment's table, or None when the plan has none.
     """
 
@@ -133,6 +135,7 @@ class Plan:
     networks: NetworksPlan | None = None
     sim2real: Sim2RealPlan | None = None
     search: SearchPlan | None = None
+    resco: RescoPlan | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.scales, Mapping) or not self.scales:
@@ -152,6 +155,8 @@ class Plan:
             found.append(("[calibration]", "episode_s", self.calibration.episode_s))
         if self.sim2real is not None:
             found += [("[sim2real]", "train_episodes", self.sim2real.train_episodes), ("[sim2real]", "real_episode_s", self.sim2real.real_episode_s)]
+        if self.resco is not None:
+            found += [("[resco]", key, value) for key, value in self.resco.per_scale_settings()]
         return found
 
     def scale(self, name: str) -> Scale:

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.env import EnvConfig
+from sb3_tsc.reproduce.resco import resco_run_config
 from sb3_tsc.reproduce.specs import RunSpec
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_config, load_config
 
@@ -14,6 +15,8 @@ from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig, checkpoint_c
 def run_config(run: RunSpec, root: Path, configs_dir: Path) -> TrainConfig | EvalConfig:
     """The typed configuration of a run of the plan (the runs' own ``params`` stay as declared)."""
     p = run.params
+    if "map" in p:  # a benchmark map under its protocol (reproduce resco)
+        return resco_run_config(run, root, configs_dir)
     if run.kind == "train":
         config = load_config(Path(configs_dir) / f"{p['config']}.toml").with_overrides(
             scheme=p["scheme"], seed=p["seed"], episodes=p["episodes"], self_weight=p.get("self_weight"), env={"episode_s": p["episode_s"]}

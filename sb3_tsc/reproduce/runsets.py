@@ -12,13 +12,14 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce.plan import Plan, load_plan, scale_from_plan
+from sb3_tsc.reproduce.resco import resco_runs
 from sb3_tsc.reproduce.sections import SchemesPlan, SensitivityPlan, TrainingPlan, TsnePlan, WeightsPlan
 from sb3_tsc.reproduce.sim2real import sim2real_runs
 from sb3_tsc.reproduce.specs import RunSpec, Scale
 
 __all__ = ["EXPERIMENTS", "KINDS", "Plan", "RunSpec", "Scale", "experiment_runs", "load_plan", "plan_runs", "scale_from_plan"]
 
-EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks", "sim2real")
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks", "sim2real", "resco")
 KINDS = ("train", "evaluate", "controller", "network", "fine-tune")
 
 
@@ -169,6 +170,8 @@ def experiment_runs(name: str, scale: Scale, plan: Plan) -> list[RunSpec]:
         return calibration_runs(scale, plan)
     if name == "networks":
         return network_runs(scale, plan)
+    if name == "resco":  # its own maps, seeds and episode lengths: the plan's [scenario] does not apply
+        return resco_runs(scale, plan.section("resco"))
     sec = plan.section(name)
     demand = plan.scenario.demand()
     if name == "sim2real":
@@ -178,6 +181,7 @@ def experiment_runs(name: str, scale: Scale, plan: Plan) -> list[RunSpec]:
 
 
 # "all" runs the scheme comparison first, so that an interrupted sweep has its main results
+# (section 5.6 and the networks; sim2real and resco are run by name)
 ALL_ORDER = ("calibration", "testing", "training", "sensitivity", "tsne", "weights", "networks")
 
 

@@ -18,6 +18,7 @@ from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce.checks import shown
 from sb3_tsc.reproduce.run_configs import run_config
 from sb3_tsc.reproduce.specs import RunSpec
+from sb3_tsc.scenario.benchmark_maps import benchmark_map
 
 
 def check_folders(runs: list[RunSpec], root: str | Path, configs_dir: Path | None = None) -> None:
@@ -69,6 +70,8 @@ UNSET = object()
 
 def _set_by_plan(path: str, run: RunSpec) -> bool:
     given = [*PLAN_SETTINGS, *_dotted(run.params.get("overrides", {}))]
+    if "map" in run.params:  # a benchmark map's protocol is the plan's setting too, not the configuration's
+        given += [f"env.{p}" for p in _dotted(benchmark_map(run.params["map"]).env_settings())]
     return any(path == p or path.startswith(p + ".") for p in given)
 
 
