@@ -16,7 +16,7 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce import load_plan, plan_runs
 from sb3_tsc.reproduce.resco_plan import RescoPlan
-from sb3_tsc.reproduce.resco_report import published, report_resco
+from sb3_tsc.reproduce.resco_report import published, report_resco, targets
 from sb3_tsc.reproduce.run_configs import run_config
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig
 from sb3_tsc.scenario.benchmark_maps import MAX_GREEN_S
@@ -58,9 +58,9 @@ def test_a_bad_resco_table_is_refused_in_one_line(tmp_path, case):
 
 def test_the_committed_table_and_its_defaults():
     sec = load_plan(PLAN).resco
-    assert sec.maps == ("grid4x4", "arterial4x4", "cologne1", "cologne3", "cologne8", "ingolstadt1", "ingolstadt7", "ingolstadt21")
+    assert sec.maps[:2] == ("cologne1", "ingolstadt1") and sorted(sec.maps) == sorted(RescoPlan().maps)  # all eight, the quickest first
     assert sec.controllers[0] == "max-wave" and len(sec.controllers) == 7 and sec.configs == ("resco-dqn",)
-    assert RescoPlan() == replace(sec, train_episodes=100, episode_s="hour", validation_every={})  # the file writes the defaults out
+    assert RescoPlan() == replace(sec, maps=RescoPlan().maps, train_episodes=100, episode_s="hour", validation_every={})  # the file writes the defaults out
 
 
 SMALL = RescoPlan(maps=["cologne1"], controllers=["max-wave", "fixed-time"], train_episodes={"quick": 2, "reduced": 100}, episode_s={"quick": 600.0}, validation_every={"quick": 1})
@@ -158,10 +158,10 @@ def test_the_report_by_hand(tmp_path, small):
     assert "100 training episodes of the map's hour" in text and "test seeds [9001, 9002, 9003]" in text and "## cologne1" not in text  # no runs there
     assert "Episodes of 3600 s, control step 10 s, yellow 3 s, maximum green 60 s" in text and "30.0 min for 2 training(s)" in text
     assert "| resco-dqn (best) | IDQN | 6 | 31.0 | 5.0 |" in text
-    targets = re.search(r"\*\*Targets\*\*: (.*)\.$", text, re.MULTILINE).group(1)
+    said = re.search(r"\*\*Targets\*\*: (.*)\.$", text, re.MULTILINE).group(1)
     # 31 against IDQN 32.95: -5.9 %; max-wave 32 is beaten; lane MP 54 against 52.55 (+2.8 %) and Greedy 34.32 (+57.3 %)
-    assert "RESCO's best learner (IDQN 32.95 s) reached (-5.9 %)" in targets and "(max-wave 32.0 s) beaten" in targets
-    assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in targets
+    assert "RESCO's best learner (IDQN 32.95 s) reached (-5.9 %)" in said and "(max-wave 32.0 s) beaten" in said
+    assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in said
 
 
 def test_the_published_numbers():
@@ -189,3 +189,12 @@ def test_controllers_on_one_map_end_to_end(tmp_path):
     assert f"| max-wave | Greedy | 3 | {sum(delays) / 3:.1f} |" in text and "not measured from RESCO's result files" in text
     refused = subprocess.run([*cmd, "--sumocfg", "my.sumocfg"], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert refused.returncode == 2 and "reproduce resco runs RESCO's own maps" in refused.stderr
+
+
+def test_lane_max_pressure_meets_its_targets_below_or_slightly_above():
+    rows = [{"kind": "controller", "controller": "max-pressure-lane", "trip_delay_s": 37.0}]
+    line = targets(rows, {"MaxPressure": 52.55, "Greedy": 34.32})
+    # (37 - 52.55) / 52.55 = -29.6 %: at or below RESCO's MP; (37 - 34.32) / 34.32 = +7.8 %: within 10 % of its Greedy
+    assert "vs RESCO MaxPressure 52.55 s: -29.6 % (at or below: met), vs RESCO Greedy 34.32 s: +7.8 % (within 10 %: met)" in line
+    rows[0]["trip_delay_s"] = 38.0  # +10.7 % above Greedy
+    assert "(within 10 %: missed)" in targets(rows, {"MaxPressure": 52.55, "Greedy": 34.32})
