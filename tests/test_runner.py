@@ -138,6 +138,41 @@ def test_resume_after_a_crash_continues_exactly(tmp_path):
     assert all(torch_equal(x, y) for agent in a for x, y in zip(a[agent], b[agent]))
 
 
+def test_a_run_resumed_without_its_replay_buffers_refills_them_before_learning(tmp_path):
+    # buffers not checkpointed: after the resume each learner stores learning_starts (4) control
+    # steps before it learns again. Learning every 2nd step from step 4 on: 29 updates in 60
+    # steps straight; resumed after 40 steps, 19 before and 9 after (steps 44, 46, ..., 60).
+    straight, crashed = tmp_path / "straight", tmp_path / "crashed"
+    train(config(save_replay_buffers=False), straight, progress=False, echo=False, factory=FAKE)
+    with pytest.raises(RuntimeError, match="simulated crash"):
+        train(config(save_replay_buffers=False), crashed, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
+    assert not (latest_checkpoint(crashed) / "buffers").exists()
+    train(None, crashed, resume=True, progress=False, echo=False, factory=FAKE)
+    spaces = fake_spaces(config(), tmp_path)
+    updates = {name: {a: m._n_updates for a, m in load_learners(latest_checkpoint(run), spaces, load_buffers=False).items()} for name, run in (("straight", straight), ("crashed", crashed))}
+    assert updates == {"straight": dict.fromkeys(AGENTS, 29), "crashed": dict.fromkeys(AGENTS, 28)}
+    assert len(rows(crashed)) == 3
+
+
+def test_a_shared_run_resumed_without_its_replay_buffer_learns_again_after_refilling_it(tmp_path):
+    from sb3_tsc.learners import PrioritizedDQN
+
+    def updates(run: Path) -> int:
+        return PrioritizedDQN.load(latest_checkpoint(run) / "learners" / "shared.zip")._n_updates
+
+    counts = {}
+    for kept in (True, False):
+        run = tmp_path / f"kept-{kept}"
+        cfg = config(learners="shared", save_replay_buffers=kept)
+        with pytest.raises(RuntimeError, match="simulated crash"):
+            train(cfg, run, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
+        at_checkpoint = updates(run)
+        train(None, run, resume=True, progress=False, echo=False, factory=FAKE)
+        counts[kept] = (at_checkpoint, updates(run))
+    # the same run up to the checkpoint; after it, the one without its buffer waits to refill it
+    assert counts[True][0] == counts[False][0] < counts[False][1] < counts[True][1]
+
+
 def torch_equal(x: th.Tensor, y: th.Tensor) -> bool:
     return bool(th.equal(x, y))
 

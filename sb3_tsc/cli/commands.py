@@ -170,8 +170,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from sb3_tsc.reproduce.report import write_reports
 
     plan = load_plan(args.plan)  # checked whole: a bad plan stops here, before any run
-    if "resco" in args.experiments and (args.net or args.sumocfg or args.routes):
-        raise ConfigError("reproduce resco runs RESCO's own maps; drop --net/--routes/--sumocfg, or run the other experiments without resco")
+    on_maps = [e for e in args.experiments if e in ("resco", "resco-search")]
+    if on_maps and (args.net or args.sumocfg or args.routes):
+        raise ConfigError(f"reproduce {on_maps[0]} runs RESCO's own maps; drop --net/--routes/--sumocfg, or run the other experiments without {on_maps[0]}")
     if args.net or args.sumocfg:  # every run of the plan on your own files instead of the grid
         ScenarioConfig(**given(net=args.net, routes=args.routes, sumocfg=args.sumocfg)).build()  # checked before anything runs
         plan = plan.on_files(
@@ -201,7 +202,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         workers = "one local worker per core" if args.executor == "local" else "a Ray worker per cluster CPU"
     trains = any(run.kind == "train" for run in runs)
-    described = plan.section("resco").describe(scale) if args.experiments == ["resco"] else scale.describe(training=trains)
+    described = plan.section(on_maps[0]).describe(scale) if args.experiments == on_maps[:1] else scale.describe(training=trains)
     print(f"{len(runs)} runs, {described}, {workers}, into {out}", flush=True)
     idle = never_learning(runs, out, args.configs)
     if idle:

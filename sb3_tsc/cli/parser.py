@@ -42,8 +42,8 @@ def make_parser(configs: Path) -> argparse.ArgumentParser:
     add_scenario_args(ev)
     ev.set_defaults(func=cmd_evaluate)
 
-    rp = sub.add_parser("reproduce", help="the experiments of thesis section 5.6, sim2real (chapter 6), and RESCO's benchmark maps (resco); skips runs already finished")
-    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "networks", "all", "search", "fullscale", "sim2real", "resco"])
+    rp = sub.add_parser("reproduce", help="the experiments of thesis section 5.6, sim2real (chapter 6), RESCO's benchmark maps (resco) and the choice of their learner configuration (resco-search); skips runs already finished")
+    rp.add_argument("experiments", nargs="+", choices=["calibration", "weights", "training", "testing", "sensitivity", "tsne", "networks", "all", "search", "fullscale", "sim2real", "resco", "resco-search"])
     rp.add_argument("--scale", default="reduced", help="quick, reduced (default) or paper")
     rp.add_argument("--out", default="results", help="results root (default results/)")
     rp.add_argument("--workers", type=positive(int), help="parallel runs (default: one per core, or the Ray cluster's CPUs)")

@@ -79,6 +79,9 @@ class LockstepLearner:
         self.model = model
         self.streams = int(streams)
         buffer = model.replay_buffer
+        # a learner resumed without its replay buffer (not checkpointed) refills it for
+        # learning_starts control steps before it learns again, as a fresh one does
+        self.learns_from = model.num_timesteps + model.learning_starts if model.num_timesteps > 0 and buffer.size() == 0 else 0
         if streams == 1 or (isinstance(buffer, SharedPrioritizedBuffer) and buffer.n_envs == streams):
             return
         if not model.learner_config.per.enabled:
@@ -130,7 +133,8 @@ class LockstepLearner:
         buffer.add(obs[None], next_obs[None], np.array([[action]]), np.array([reward], dtype=np.float32), np.array([done]), infos)
         model.num_timesteps += 1
         model._on_step()  # SB3's per-step hook, as collect_rollouts calls it: target sync, epsilon
-        return model.num_timesteps >= model.learning_starts and model.num_timesteps % model.train_freq.frequency == 0
+        due = model.num_timesteps >= max(model.learning_starts, self.learns_from) and model.num_timesteps % model.train_freq.frequency == 0
+        return due and model.replay_buffer.size() > 0
 
     def learn(self) -> None:
         """One learning step, as SB3's rollouts call ``train``."""

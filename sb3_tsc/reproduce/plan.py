@@ -16,7 +16,7 @@ from typing import Any
 
 from sb3_tsc.errors import ConfigError, reject_unknown_keys
 from sb3_tsc.reproduce.checks import SEE, entries, from_table, frozen, number, shown, text
-from sb3_tsc.reproduce.resco_plan import RescoPlan
+from sb3_tsc.reproduce.resco_plan import RescoPlan, RescoSearchPlan
 from sb3_tsc.reproduce.search_plan import SearchPlan
 from sb3_tsc.reproduce.sim2real_plan import Sim2RealPlan
 from sb3_tsc.reproduce.sections import (
@@ -105,6 +105,7 @@ SECTIONS: dict[str, type] = {
     "sim2real": Sim2RealPlan,
     "search": SearchPlan,
     "resco": RescoPlan,
+    "resco-search": RescoSearchPlan,
 }
 """Each experiment's table of the plan (absent tables are None: their experiments cannot run)."""
 
@@ -119,8 +120,8 @@ class Plan:
         Scale name -> :class:`Scale` (``--scale``).
     scenario:
         What every run simulates.
-    calibration, weights, training, testing, fullscale, sensitivity, tsne, networks, sim2real, search, resco:
-        Each experiment's table, or None when the plan has none.
+    calibration, weights, training, testing, fullscale, sensitivity, tsne, networks, sim2real, search, resco, resco_search:
+        Each experiment's table (``resco_search``: ``[resco-search]``), or None when the plan has none.
     """
 
     scales: Mapping[str, Scale]
@@ -136,6 +137,7 @@ class Plan:
     sim2real: Sim2RealPlan | None = None
     search: SearchPlan | None = None
     resco: RescoPlan | None = None
+    resco_search: RescoSearchPlan | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.scales, Mapping) or not self.scales:
@@ -157,6 +159,8 @@ class Plan:
             found += [("[sim2real]", "train_episodes", self.sim2real.train_episodes), ("[sim2real]", "real_episode_s", self.sim2real.real_episode_s)]
         if self.resco is not None:
             found += [("[resco]", key, value) for key, value in self.resco.per_scale_settings()]
+        if self.resco_search is not None:
+            found += [("[resco-search]", key, value) for key, value in self.resco_search.per_scale_settings()]
         return found
 
     def scale(self, name: str) -> Scale:
@@ -167,7 +171,7 @@ class Plan:
 
     def section(self, name: str) -> Any:
         """The table of experiment ``name``; a plan without it cannot run the experiment."""
-        sec = getattr(self, name, None) if name in SECTIONS else None
+        sec = getattr(self, name.replace("-", "_"), None) if name in SECTIONS else None
         if sec is None:
             raise ConfigError(f"the plan has no [{name}] section; add one ({SEE}) or run other experiments")
         return sec
@@ -184,7 +188,7 @@ def plan_from_dict(data: Mapping[str, Any]) -> Plan:
     if not isinstance(scales, Mapping):
         raise ConfigError(f"scales = {shown(scales)} is not a table of scales; write one [scales.<name>] table per scale ({SEE})")
     built = {name: from_table(Scale, table, f"[scales.{name}]", name=name) for name, table in scales.items()}
-    sections = {name: from_table(cls, data[name], f"[{name}]") for name, cls in SECTIONS.items() if name in data}
+    sections = {name.replace("-", "_"): from_table(cls, data[name], f"[{name}]") for name, cls in SECTIONS.items() if name in data}
     scenario = from_table(ScenarioPlan, data.get("scenario", {}), "[scenario]")
     return Plan(scales=built, scenario=scenario, **sections)
 

@@ -21,6 +21,7 @@ from sb3_tsc.reproduce.networks import report_networks
 from sb3_tsc.reproduce.plan import Plan
 from sb3_tsc.reproduce.report_testing import report_testing
 from sb3_tsc.reproduce.resco_report import report_resco
+from sb3_tsc.reproduce.resco_search import report_resco_search
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.sim2real import report_sim2real
 from sb3_tsc.reproduce.tables import load_summaries, markdown_table, mean_spread, read_episodes_csv, read_metrics_csv, thesis_table, write_csv
@@ -257,6 +258,7 @@ REPORTS = {
     "networks": report_networks,
     "sim2real": report_sim2real,
     "resco": report_resco,
+    "resco-search": report_resco_search,
 }
 
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.reproduce.checks import at_scale, names, number, per_scale, seeds, set_fields, shown, whole
+from sb3_tsc.reproduce.checks import at_scale, names, number, per_scale, seeds, set_fields, shown, text, whole
 from sb3_tsc.reproduce.sections import CONTROLLER_NAMES, configs
 from sb3_tsc.reproduce.specs import Scale
 from sb3_tsc.runner.config import TrainConfig
@@ -26,9 +26,11 @@ RESCO_CONTROLLERS = ("max-wave", "max-pressure-lane", "max-pressure", "sumo-stat
 TEST_SEEDS = (9001, 9002, 9003)
 RESCO_EPISODES = 100  # RESCO's training length, for scales the plan does not name
 MIN_TEST_SEEDS = 3  # fewer give no useful 95 % t-interval
+SEARCH_EPISODES = 30  # per search candidate and map, for scales the plan does not name
 
 
-def _episode_s(value: Any, where: str, key: str) -> float | str:
+def episode_s_entry(value: Any, where: str, key: str) -> float | str:
+    """An episode length: seconds, or ``"hour"`` (the map's own)."""
     if value == HOUR:
         return HOUR
     if isinstance(value, str):
@@ -93,7 +95,7 @@ class RescoPlan:
             train_seeds=seeds(self.train_seeds, w, "train_seeds", [0], empty_ok=not self.configs),
             test_seeds=seeds(self.test_seeds, w, "test_seeds", list(TEST_SEEDS)),
             train_episodes=per_scale(self.train_episodes, w, "train_episodes", lambda v, t, k: whole(v, t, k, RESCO_EPISODES)),
-            episode_s=per_scale(self.episode_s, w, "episode_s", _episode_s),
+            episode_s=per_scale(self.episode_s, w, "episode_s", episode_s_entry),
             validation_every=per_scale(self.validation_every, w, "validation_every", lambda v, t, k: whole(v, t, k, 5)),
         )
         if len(self.test_seeds) < MIN_TEST_SEEDS:
@@ -141,3 +143,92 @@ class RescoPlan:
             f"training seeds [{', '.join(map(str, self.train_seeds))}], validated {validation}; "
         ) if self.configs else ""  # fmt: skip
         return f"scale '{scale.name}': per map, {trains}test episodes of {length} on test seeds [{', '.join(map(str, self.test_seeds))}]"
+
+
+@dataclass(frozen=True, kw_only=True)
+class RescoSearchPlan:
+    """``[resco-search]``: candidate configurations compared on a few benchmark maps, validation only.
+
+    Parameters
+    ----------
+    maps:
+        The search maps (names of :data:`~sb3_tsc.scenario.benchmark_maps.RESCO_MAPS`).
+    candidates:
+        Training configurations compared (files of the configs folder, without ``.toml``).
+    reference:
+        The rule-based controller each candidate's validation trip delay is divided by.
+    train_seed:
+        The seed of every candidate's training; its validation seed scores them all.
+    train_episodes:
+        Training episodes per candidate and map, one for all scales or a table by scale
+        (scales not named: 30).
+    episode_s:
+        Length of the training and validation episodes: seconds or ``"hour"`` (the map's own),
+        one for all scales or a table by scale (scales not named: ``"hour"``).
+    validation_every:
+        Validate every this many training episodes, one for all scales or a table by scale
+        (scales not named: the candidate's own).
+    """
+
+    TABLE: ClassVar[str] = "[resco-search]"
+    maps: tuple[str, ...] = ("cologne3", "ingolstadt7")
+    candidates: tuple[str, ...] = ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared")
+    reference: str = "max-wave"
+    train_seed: int = 2000
+    train_episodes: int | Mapping[str, int] = SEARCH_EPISODES
+    episode_s: float | str | Mapping[str, float | str] = HOUR
+    validation_every: int | Mapping[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        w = self.TABLE
+        maps = names(self.maps, w, "maps", "benchmark map", tuple(RESCO_MAPS), ["cologne3", "ingolstadt7"])
+        candidates = configs(self.candidates, w, "candidates")
+        for key, value in (("maps", maps), ("candidates", candidates)):
+            if not value or len(set(value)) != len(value):
+                raise ConfigError(f"{w} {key} = {shown(list(value))} is empty or repeats a name; give each name once, e.g. {key} = {shown(list(getattr(RescoSearchPlan, key)))}")
+        set_fields(
+            self,
+            maps=maps,
+            candidates=candidates,
+            reference=text(self.reference, w, "reference", "max-wave", CONTROLLER_NAMES),
+            train_seed=whole(self.train_seed, w, "train_seed", 2000, minimum=0),
+            train_episodes=per_scale(self.train_episodes, w, "train_episodes", lambda v, t, k: whole(v, t, k, SEARCH_EPISODES)),
+            episode_s=per_scale(self.episode_s, w, "episode_s", episode_s_entry),
+            validation_every=per_scale(self.validation_every, w, "validation_every", lambda v, t, k: whole(v, t, k, 5)),
+        )
+
+    @property
+    def validation_seed(self) -> int:
+        """The SUMO seed of every validation episode of the search (the training seed's)."""
+        return TrainConfig(seed=self.train_seed).validation_seed
+
+    def check_apart_from(self, test_seeds: tuple[int, ...]) -> None:
+        """Refuse a search whose training or validation seed is one of ``test_seeds``."""
+        for seed, what in ((self.train_seed, "train_seed"), (self.validation_seed, f"the validation seed of train_seed {self.train_seed}")):
+            if seed in test_seeds:
+                raise ConfigError(f"{self.TABLE} {what} is {seed}, a test seed of [resco]; choose another train_seed, e.g. train_seed = 2000")
+
+    def per_scale_settings(self) -> list[tuple[str, Any]]:
+        """The settings that may be tables by scale, as ``(key, value)``."""
+        return [("train_episodes", self.train_episodes), ("episode_s", self.episode_s), ("validation_every", self.validation_every)]
+
+    def train_episodes_at(self, scale: Scale) -> int:
+        """Training episodes per candidate and map at ``scale``."""
+        return int(at_scale(self.train_episodes, scale.name, self.TABLE, "train_episodes", SEARCH_EPISODES))
+
+    def episode_s_at(self, scale: Scale) -> float | str:
+        """Episode length at ``scale``: seconds, or ``"hour"`` (the map's own)."""
+        return at_scale(self.episode_s, scale.name, self.TABLE, "episode_s", HOUR)
+
+    def validation_every_at(self, scale: Scale) -> int | None:
+        """Validation interval at ``scale`` (None: the candidate's own)."""
+        return at_scale(self.validation_every, scale.name, self.TABLE, "validation_every", None)
+
+    def describe(self, scale: Scale) -> str:
+        """The search at ``scale`` in words."""
+        length = self.episode_s_at(scale)
+        length = "the map's hour" if length == HOUR else f"{length:g} s"
+        return (
+            f"scale '{scale.name}': candidates {', '.join(self.candidates)} trained {self.train_episodes_at(scale)} episodes of {length} on "
+            f"{', '.join(self.maps)} (training seed {self.train_seed}), scored on validation seed {self.validation_seed} against {self.reference}"
+        )

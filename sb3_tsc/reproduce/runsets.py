@@ -13,13 +13,15 @@ from typing import Any
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce.plan import Plan, load_plan, scale_from_plan
 from sb3_tsc.reproduce.resco import resco_runs
+from sb3_tsc.reproduce.resco_plan import TEST_SEEDS
+from sb3_tsc.reproduce.resco_search import resco_search_runs
 from sb3_tsc.reproduce.sections import SchemesPlan, SensitivityPlan, TrainingPlan, TsnePlan, WeightsPlan
 from sb3_tsc.reproduce.sim2real import sim2real_runs
 from sb3_tsc.reproduce.specs import RunSpec, Scale
 
 __all__ = ["EXPERIMENTS", "KINDS", "Plan", "RunSpec", "Scale", "experiment_runs", "load_plan", "plan_runs", "scale_from_plan"]
 
-EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks", "sim2real", "resco")
+EXPERIMENTS = ("calibration", "weights", "training", "testing", "sensitivity", "tsne", "fullscale", "networks", "sim2real", "resco", "resco-search")
 KINDS = ("train", "evaluate", "controller", "network", "fine-tune")
 
 
@@ -172,6 +174,8 @@ def experiment_runs(name: str, scale: Scale, plan: Plan) -> list[RunSpec]:
         return network_runs(scale, plan)
     if name == "resco":  # its own maps, seeds and episode lengths: the plan's [scenario] does not apply
         return resco_runs(scale, plan.section("resco"))
+    if name == "resco-search":  # never on [resco]'s test seeds
+        return resco_search_runs(scale, plan.section("resco-search"), plan.resco.test_seeds if plan.resco is not None else TEST_SEEDS)
     sec = plan.section(name)
     demand = plan.scenario.demand()
     if name == "sim2real":
@@ -181,7 +185,7 @@ def experiment_runs(name: str, scale: Scale, plan: Plan) -> list[RunSpec]:
 
 
 # "all" runs the scheme comparison first, so that an interrupted sweep has its main results
-# (section 5.6 and the networks; sim2real and resco are run by name)
+# (section 5.6 and the networks; sim2real, resco and resco-search are run by name)
 ALL_ORDER = ("calibration", "testing", "training", "sensitivity", "tsne", "weights", "networks")
 
 

@@ -254,12 +254,29 @@ def merged(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
 
 
 def load_config(path: str | Path) -> TrainConfig:
-    """Read a TOML training configuration."""
-    path = Path(path)
+    """Read a TOML training configuration.
+
+    A file may start from another of its folder with ``base = "<name>"`` (without ``.toml``): the
+    base's settings, then the file's own on top (tables merged key by key); bases may chain.
+    """
+    return TrainConfig.from_dict(_config_data(Path(path), ()))
+
+
+def _config_data(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """The settings of the configuration file ``path`` with its bases applied (``seen``: the files that name it)."""
     if not path.is_file():
-        raise ConfigError(f"config file '{path}' does not exist; see experiments/configs/ for examples")
+        named = f" (the base of '{seen[-1]}')" if seen else ""
+        raise ConfigError(f"config file '{path}'{named} does not exist; see experiments/configs/ for examples")
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file '{path}' is not valid TOML ({exc})") from None
-    return TrainConfig.from_dict(data)
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base or "/" in base or base.endswith(".toml"):
+        raise ConfigError(f"config file '{path}': base = {base!r} is not a configuration's name; write e.g. base = \"resco-dqn\" (a file of the same folder, without .toml)")
+    base_path = (path.parent / f"{base}.toml").resolve()
+    if base_path in seen or base_path == path.resolve():
+        raise ConfigError(f"config file '{path}': base = \"{base}\" leads back to a file that names it; give a base that does not")
+    return merged(_config_data(base_path, (*seen, path.resolve())), data)

@@ -37,6 +37,8 @@ def shared_model(config: TrainConfig, vec: Any, n_agents: int, state: dict | Non
         buffer = Path(checkpoint) / "buffers" / f"{SHARED}.pkl"
         if buffer.is_file():
             model.load_replay_buffer(buffer)
+        else:  # not checkpointed: refill it for learning_starts control steps before learning again, as a fresh learner does
+            model.learning_starts = model.num_timesteps + config.learner.learning_starts * n_agents
         if SHARED in state.get("action_space_rng", {}):
             model.action_space.np_random.bit_generator.state = state["action_space_rng"][SHARED]
         restore_random_states(state["random"])
