@@ -162,6 +162,10 @@ def test_the_report_by_hand(tmp_path, small):
     # 31 against IDQN 32.95: -5.9 %; max-wave 32 is beaten; lane MP 54 against 52.55 (+2.8 %) and Greedy 34.32 (+57.3 %)
     assert "RESCO's best learner (IDQN 32.95 s) reached (-5.9 %)" in said and "(max-wave 32.0 s) beaten" in said
     assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in said
+    assert "A search map" not in text  # the committed search maps are cologne3 and ingolstadt7
+    searched = replace(plan, resco_search=replace(plan.resco_search, maps=("grid4x4", "cologne3")))
+    report_resco(tmp_path, searched.scale("reduced"), searched)
+    assert "## grid4x4\n\nA search map: the learner configuration was chosen on its validation episodes" in (tmp_path / "resco" / "README.md").read_text()
 
 
 def test_the_published_numbers():

@@ -187,12 +187,15 @@ def _display(row: dict[str, Any]) -> dict[str, Any]:
     return {**row, **published, **{k: "-" for k in blank}}
 
 
-def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: dict[str, float | None]) -> list[str]:
-    """The Markdown of one map: what its runs simulated, the table, RESCO's numbers and the targets."""
+def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: dict[str, float | None], search_maps: tuple[str, ...] = ()) -> list[str]:
+    """The Markdown of one map: what its runs simulated, the table, RESCO's numbers and the targets
+    (``search_maps``: the maps the learner configuration was chosen on)."""
     folders = [controller_key(m, c, k) for c in sec.controllers for k in sec.test_seeds]
     folders += [test_key(m, c, s, t, k) for c in sec.configs for s in sec.train_seeds for t in TESTS for k in sec.test_seeds]
     env = next((c["env"] for c in map(_json, (root / f / "config.json" for f in folders)) if "env" in c), None)
     lines = [f"## {m}", ""]
+    if m in search_maps:
+        lines.append("A search map: the learner configuration was chosen on its validation episodes (`reproduce resco-search`), so its learner rows are no independent test.")
     if env:
         timing = env.get("timing", {})
         lines.append(
@@ -240,7 +243,7 @@ def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         "",
     ]
     for m, rows in by_map.items():
-        lines += map_section(root, m, sec, rows, refs.get(m, {}))
+        lines += map_section(root, m, sec, rows, refs.get(m, {}), plan.resco_search.maps if plan.resco_search is not None else ())
     out = root / ROOT
     md = out / "README.md"
     atomic_write_text(md, "\n".join(lines))
