@@ -264,6 +264,30 @@ def test_lane_pressure_by_hand():
         LaneMaxPressure(permissive_weight=1.5)
 
 
+def test_edge_pressure_measures_dedicated_lanes_and_estimates_shared_ones():
+    from types import SimpleNamespace
+
+    from sb3_tsc.env.topology import TrafficLightSpec
+
+    # edge s: s_0 -> n (through), s_1 -> e (a left-turn lane): dedicated lanes, measured;
+    # edge w: w_0 -> e and w_0 -> n: a shared lane, its queue split by turning proportions (eq. 5.1)
+    links = [(0, "s_0", "n_0"), (1, "s_1", "e_0"), (2, "w_0", "e_1"), (3, "w_0", "n_0")]
+    movements = [("s", "n"), ("s", "e"), ("w", "e"), ("w", "n")]
+    edge_lanes = {"s": ["s_0", "s_1"], "w": ["w_0"], "n": ["n_0"], "e": ["e_0", "e_1"]}
+    spec = TrafficLightSpec(
+        "J", ["GGrr", "rGrr", "rrGG"], ["s_0", "s_1", "w_0"], {}, movements, {m: [k] for k, m in enumerate(movements)}, ["s", "w"], ["n", "e"], edge_lanes, (0.0, 0.0), links=links
+    )
+    halting = {"s_0": 2.0, "s_1": 10.0, "w_0": 6.0, "n_0": 1.0, "e_0": 0.0, "e_1": 3.0}
+    env = FakeEnv({"J": spec}, {"s": 12.0, "w": 6.0, "n": 1.0, "e": 3.0}, {"s": {"n": 0.9, "e": 0.1}, "w": {"e": 0.5, "n": 0.5}})
+    lanes = list(halting)
+    env.probe = SimpleNamespace(index={lane: k for k, lane in enumerate(lanes)})
+    env.snapshot = SimpleNamespace(lane_halting=np.array([halting[lane] for lane in lanes]))
+    # n and e leave the network: their own queues 1 and 3 downstream. Saturation 1800 per lane: s 3600, w 1800
+    # (s,n): 3600 (2 - 1) = 3600; (s,e): 3600 (10 - 3) = 25200; (w,e): 1800 (6 * 0.5 - 3) = 0; (w,n): 1800 (3 - 1) = 3600
+    assert MaxPressure().stage_pressures(env, "J") == pytest.approx([28800.0, 25200.0, 3600.0])
+    # estimated by turning proportions, the left lane's 10 vehicles would count 12 * 0.1 = 1.2: stage 1 at 3600 (1.2 - 3) < 0
+
+
 def test_max_wave_by_hand():
     from sb3_tsc.controllers import MaxWave
 

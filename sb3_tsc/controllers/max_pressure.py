@@ -14,6 +14,12 @@ pressure is
     gamma(sigma) = sum_{(l, m) in sigma} w(l, m) s(l, m)                       (5.2)
 
 and every light requests the stage of highest pressure (5.3); ties keep the current stage.
+
+Where every lane of an incoming edge serves one outgoing edge only (dedicated turn lanes, as on
+networks with left-turn bays), the movement queue needs no estimate: q(l, m) is the halting
+vehicles of the lanes of l that lead to m. Splitting such an edge's queue by its turning
+proportions instead would starve a full left lane whose movement carries a small share of the
+edge's traffic. Edges whose lanes serve several movements (the thesis grid's) keep the estimate.
 Saturation flows are ``saturation_flow_veh_h_per_lane`` times the lanes of the incoming edge,
 the same for every movement of an approach: the thesis's assumption that shared straight/turn
 lanes have about the same saturation flow. On the grid, where both approaches have two lanes
@@ -57,6 +63,25 @@ class _Layout:
                 rows.append(row)
             self.stage_slices[agent] = slice(first, len(rows))
         self.stages = np.array(rows).reshape(len(rows), len(self.movements))
+        self.dedicated = dedicated_lanes(lights)
+
+
+def dedicated_lanes(lights: dict[str, Any]) -> dict[str, dict[str, list[str]]]:
+    """Incoming edge -> outgoing edge -> its lanes, for every edge whose controlled lanes each lead
+    to one outgoing edge only (other edges are left out)."""
+    lane_edge = {lane: edge for spec in lights.values() for edge, lanes in spec.edge_lanes.items() for lane in lanes}
+    leads: dict[str, dict[str, set[str]]] = {}
+    for spec in lights.values():
+        for _k, in_lane, out_lane in spec.links:
+            leads.setdefault(lane_edge[in_lane], {}).setdefault(in_lane, set()).add(lane_edge[out_lane])
+    out: dict[str, dict[str, list[str]]] = {}
+    for edge, per_lane in leads.items():
+        if all(len(targets) == 1 for targets in per_lane.values()):
+            by_target: dict[str, list[str]] = {}
+            for lane, targets in sorted(per_lane.items()):
+                by_target.setdefault(next(iter(targets)), []).append(lane)
+            out[edge] = by_target
+    return out
 
 
 class MaxPressure:
@@ -84,18 +109,26 @@ class MaxPressure:
         queues = env.edge_queues.get
         shares = env.turn_proportions
         controlled_entries = env.controlled_edges
+        dedicated = layout.dedicated
+        if dedicated:
+            halting, index = env.snapshot.lane_halting, env.probe.index
+
+        def movement_queue(l: str, m: str, q_l: float, p_lm: float) -> float:
+            if l in dedicated:  # measured on the lanes that lead to m
+                return float(sum(halting[index[lane]] for lane in dedicated[l].get(m, ())))
+            return q_l * p_lm  # estimated by the turning proportion (equation 5.1)
 
         def downstream(m: str) -> float:
             q_m = queues(m, 0.0)
             if m not in controlled_entries:
                 return q_m
-            return sum(p * (q_m * p) for p in shares(m).values())
+            return sum(p * movement_queue(m, n, q_m, p) for n, p in shares(m).items())
 
         from_shares = [shares(l) for l in layout.from_edges]
-        share = np.array([from_shares[k].get(m, 0.0) for k, m in layout.share_keys])
         q_from = np.array([queues(l, 0.0) for l in layout.from_edges])
+        upstream = np.array([movement_queue(l, m, q_from[k], from_shares[k].get(m, 0.0)) for (k, m), (l, _m) in zip(layout.share_keys, layout.movements)])
         down = np.array([downstream(m) for m in layout.to_edges])
-        weights = layout.saturation * (q_from[layout.from_idx] * share - down[layout.to_idx])
+        weights = layout.saturation * (upstream - down[layout.to_idx])
         return layout, layout.stages @ weights
 
     def stage_pressures(self, env: Any, agent: str) -> list[float]:
