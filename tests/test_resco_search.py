@@ -50,6 +50,12 @@ def test_a_bad_base_is_one_line(tmp_path, files, message):
     assert message in str(err.value) and "\n" not in str(err.value), str(err.value)
 
 
+def test_the_pressure_candidate_is_resco_dqn_on_mplights_state_and_reward():
+    dqn, pressure = load_config(CONFIGS / "resco-dqn.toml"), load_config(CONFIGS / "resco-dqn-pressure.toml")
+    assert (pressure.env.observation, pressure.env.reward, pressure.reward_scale) == ("pressure", "pressure", 0.1)
+    assert replace(pressure, env=dqn.env, reward_scale=dqn.reward_scale) == dqn
+
+
 @pytest.mark.parametrize("algorithm", ["dqn", "ppo"])
 def test_the_shared_candidates_are_their_independent_configuration_with_one_learner(algorithm):
     independent = load_config(CONFIGS / f"resco-{algorithm}.toml")
@@ -63,7 +69,7 @@ def test_the_committed_search_and_its_runs():
     plan = load_plan(PLAN)
     sec = plan.resco_search
     assert sec.maps == ("cologne3", "ingolstadt7") and not set(sec.maps) & {"grid4x4", "arterial4x4", "cologne8", "ingolstadt21"}  # published maps stay honest
-    assert sec.candidates == ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared")
+    assert sec.candidates == ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared", "resco-dqn-pressure")
     v = TrainConfig(seed=2000).validation_seed
     assert sec.validation_seed == v and v not in plan.resco.test_seeds
     runs = {r.key: r for r in plan_runs(["resco-search"], plan.scale("quick"), plan)}

@@ -172,7 +172,7 @@ class RescoSearchPlan:
 
     TABLE: ClassVar[str] = "[resco-search]"
     maps: tuple[str, ...] = ("cologne3", "ingolstadt7")
-    candidates: tuple[str, ...] = ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared")
+    candidates: tuple[str, ...] = ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared", "resco-dqn-pressure")
     reference: str = "max-wave"
     train_seed: int = 2000
     train_episodes: int | Mapping[str, int] = SEARCH_EPISODES
