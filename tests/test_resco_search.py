@@ -140,16 +140,16 @@ def fake_search(root: Path, ppo_second_map: bool = True) -> None:
 def test_the_scores_and_the_choice_by_hand(tmp_path):
     fake_search(tmp_path)
     rows = {r["candidate"]: r for r in candidate_scores(tmp_path, SEC)}
-    # dqn: 22 / 20 and 50 / 40 -> (1.1 + 1.25) / 2; ppo: 18 / 20 and 52 / 40 -> (0.9 + 1.3) / 2
-    assert rows["resco-dqn"]["score"] == pytest.approx(1.175) and rows["resco-ppo"]["score"] == pytest.approx(1.1)
+    # dqn: 22 / 20 and 50 / 40 -> sqrt(1.1 * 1.25) = 1.17260; ppo: 18 / 20 and 52 / 40 -> sqrt(0.9 * 1.3) = 1.08167
+    assert rows["resco-dqn"]["score"] == pytest.approx(1.17260, abs=1e-5) and rows["resco-ppo"]["score"] == pytest.approx(1.08167, abs=1e-5)
     assert rows["resco-ppo"]["cologne3_best_s"] == 18.0 and rows["resco-ppo"]["cologne3_last_s"] == 24.0
     plan = replace(load_plan(PLAN), resco_search=SEC)
     written = report_resco_search(tmp_path, plan.scale("reduced"), plan)
     assert {p.name for p in written} == {"candidates.csv", "chosen.json", "summary.md"}
     chosen = json.loads((tmp_path / "resco-search/chosen.json").read_text())
-    assert chosen["candidate"] == "resco-ppo" and chosen["score"] == pytest.approx(1.1) and chosen["validation_seed"] == SEC.validation_seed
+    assert chosen["candidate"] == "resco-ppo" and chosen["score"] == pytest.approx(1.08167, abs=1e-5) and chosen["validation_seed"] == SEC.validation_seed
     text = (tmp_path / "resco-search/summary.md").read_text()
-    assert "Chosen: `resco-ppo` (score 1.100)" in text and "cologne3 20.0 s, ingolstadt7 40.0 s" in text
+    assert "Chosen: `resco-ppo` (score 1.082)" in text and "cologne3 20.0 s, ingolstadt7 40.0 s" in text
 
 
 def test_no_choice_until_every_candidate_validated_on_every_map(tmp_path):

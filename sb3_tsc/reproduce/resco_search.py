@@ -12,7 +12,8 @@ DQN and PPO, independent and shared). Per search map, :func:`resco_search_runs` 
 
 A candidate's score on a map is the lowest point of its validation trip-delay curve (the
 episode its ``best/`` learners come from) over the reference's trip delay on the same seed; its
-score is the mean over the search maps, and the lowest score is chosen. No test seed is ever
+score is their geometric mean over the search maps (so the ranking does not depend on the
+references), and the lowest score is chosen. No test seed is ever
 run: the search's seeds are refused when they are test seeds of ``[resco]``. The choice and its
 table land in ``resco-search/summary.md`` and ``resco-search/chosen.json``; to train the chosen
 configuration on every map, name it in ``[resco] configs``.
@@ -75,7 +76,9 @@ def candidate_scores(root: Path, sec: RescoSearchPlan) -> list[dict[str, Any]]:
             row.update({f"{m}_best_s": best, f"{m}_last_s": values[-1] if values else math.nan, f"{m}_reference_s": ref})
             row[f"{m}_ratio"] = best / ref if values and math.isfinite(ref) and ref > 0 else math.nan
             ratios.append(row[f"{m}_ratio"])
-        row["score"] = float(np.mean(ratios)) if all(math.isfinite(r) for r in ratios) else math.nan
+        # geometric mean: the ranking does not depend on the references (a reference that jams
+        # on the validation seed would otherwise weigh its map down to nothing)
+        row["score"] = float(np.exp(np.mean(np.log(ratios)))) if all(math.isfinite(r) and r > 0 for r in ratios) else math.nan
         rows.append(row)
     return rows
 
@@ -104,7 +107,7 @@ def report_resco_search(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         f"{sec.train_episodes_at(scale)} episodes of {_length(sec.episode_s_at(scale))} per map with training seed {sec.train_seed}, under the map's "
         f"protocol, and validated greedily on SUMO seed {sec.validation_seed} (never a test seed). A candidate's score on a map: its lowest "
         f"validation trip delay (where its best/ learners come from) over {sec.reference}'s on the same seed ({ref or 'not run yet'}); its score: "
-        "the mean over the maps; lower is better, 1.0 is the reference. One training seed per candidate: a ranking with little margin is not "
+        "the geometric mean over the maps (the ranking does not depend on the references); lower is better, 1.0 is the reference. One training seed per candidate: a ranking with little margin is not "
         "a difference.",
         "",
         markdown_table(rows, columns, digits=3),
