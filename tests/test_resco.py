@@ -163,6 +163,8 @@ def test_the_report_by_hand(tmp_path, small):
     assert "RESCO's best learner (IDQN 32.95 s) reached (-5.9 %)" in said and "(max-wave 32.0 s) beaten" in said
     assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in said
     assert "A search map" not in text  # the committed search maps are cologne3 and ingolstadt7
+    # grid4x4 only has learners; 31 <= 32.95 (IDQN) and 31 < 32 (max-wave)
+    assert "learners tested on 1 of 1 maps; our best learner at or below RESCO's best published learner on 1 of the 1 of them with published numbers, and below our best rule-based controller on 1 of 1." in text
     searched = replace(plan, resco_search=replace(plan.resco_search, maps=("grid4x4", "cologne3")))
     report_resco(tmp_path, searched.scale("reduced"), searched)
     assert "## grid4x4\n\nA search map: the learner configuration was chosen on its validation episodes" in (tmp_path / "resco" / "README.md").read_text()
@@ -202,3 +204,8 @@ def test_lane_max_pressure_meets_its_targets_below_or_slightly_above():
     assert "vs RESCO MaxPressure 52.55 s: -29.6 % (at or below: met), vs RESCO Greedy 34.32 s: +7.8 % (within 10 %: met)" in line
     rows[0]["trip_delay_s"] = 38.0  # +10.7 % above Greedy
     assert "(within 10 %: missed)" in targets(rows, {"MaxPressure": 52.55, "Greedy": 34.32})
+
+
+def test_a_map_without_learners_names_its_best_rule_based_controller():
+    rows = [{"kind": "controller", "controller": c, "trip_delay_s": d} for c, d in (("max-wave", 18.5), ("fixed-time", 35.9))]
+    assert targets(rows, {}) == "no learner finished yet; our best rule-based controller max-wave 18.5 s"

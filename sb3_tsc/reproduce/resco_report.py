@@ -164,6 +164,9 @@ def targets(rows: list[dict[str, Any]], refs: dict[str, float | None]) -> str:
             beaten = "beaten" if best["trip_delay_s"] < rule["trip_delay_s"] else "NOT beaten"
             said += f"; our best rule-based controller ({rule['controller']} {rule['trip_delay_s']:.1f} s) {beaten}"
         parts.append(said)
+    elif rules:
+        rule = min(rules, key=lambda r: r["trip_delay_s"])
+        parts.append(f"no learner finished yet; our best rule-based controller {rule['controller']} {rule['trip_delay_s']:.1f} s")
     lane = next((r for r in rules if r["controller"] == "max-pressure-lane"), None)
     if lane is not None and refs:
         mine = lane["trip_delay_s"]
@@ -213,6 +216,27 @@ def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: 
     return lines
 
 
+def overview(by_map: dict[str, list[dict[str, Any]]], refs: dict[str, dict[str, float | None]]) -> str:
+    """The learner targets over all maps in one line: on how many maps our best learner reaches
+    RESCO's best published learner, and beats our best rule-based controller."""
+    reached, published_maps, beaten, trained = 0, 0, 0, 0
+    for m, rows in by_map.items():
+        learners = [r["trip_delay_s"] for r in rows if r["kind"] == "learner" and math.isfinite(r["trip_delay_s"])]
+        rules = [r["trip_delay_s"] for r in rows if r["kind"] == "controller" and math.isfinite(r["trip_delay_s"])]
+        if not learners:
+            continue
+        trained += 1
+        beaten += bool(rules) and min(learners) < min(rules)
+        theirs = [refs.get(m, {}).get(n) for n in LEARNERS if refs.get(m, {}).get(n) is not None]
+        if theirs:
+            published_maps += 1
+            reached += min(learners) <= min(theirs)
+    return (
+        f"**Overview**: learners tested on {trained} of {len(by_map)} maps; our best learner at or below RESCO's best published learner on "
+        f"{reached} of the {published_maps} of them with published numbers, and below our best rule-based controller on {beaten} of {trained}."
+    )
+
+
 def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     """``resco/README.md`` and ``resco/summary.csv`` from the finished runs under ``root``."""
     sec = plan.resco
@@ -242,6 +266,7 @@ def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         "(experiments/reference/resco_published.csv; `-`: not given); RESCO's column is our nearest counterpart.",
         "",
     ]
+    lines += [overview(by_map, refs), ""]
     for m, rows in by_map.items():
         lines += map_section(root, m, sec, rows, refs.get(m, {}), plan.resco_search.maps if plan.resco_search is not None else ())
     out = root / ROOT
