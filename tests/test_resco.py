@@ -59,8 +59,8 @@ def test_a_bad_resco_table_is_refused_in_one_line(tmp_path, case):
 def test_the_committed_table_and_its_defaults():
     sec = load_plan(PLAN).resco
     assert sec.maps[:2] == ("cologne1", "ingolstadt1") and sorted(sec.maps) == sorted(RescoPlan().maps)  # all eight, the quickest first
-    assert sec.controllers[0] == "max-wave" and len(sec.controllers) == 7 and sec.configs == ("resco-dqn",)
-    assert RescoPlan() == replace(sec, maps=RescoPlan().maps, train_episodes=100, episode_s="hour", validation_every={})  # the file writes the defaults out
+    assert sec.controllers[0] == "max-wave" and len(sec.controllers) == 7 and sec.configs == ("resco-dqn", "resco-dqn-pressure")
+    assert RescoPlan() == replace(sec, maps=RescoPlan().maps, configs=("resco-dqn",), train_episodes=100, episode_s="hour", validation_every={})  # the file writes the defaults out
 
 
 SMALL = RescoPlan(maps=["cologne1"], controllers=["max-wave", "fixed-time"], train_episodes={"quick": 2, "reduced": 100}, episode_s={"quick": 600.0}, validation_every={"quick": 1})
