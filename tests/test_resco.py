@@ -16,7 +16,7 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce import load_plan, plan_runs
 from sb3_tsc.reproduce.resco_plan import RescoPlan
-from sb3_tsc.reproduce.resco_report import published, report_resco, targets
+from sb3_tsc.reproduce.resco_report import headline, published, report_resco, targets
 from sb3_tsc.reproduce.run_configs import run_config
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig
 from sb3_tsc.scenario.benchmark_maps import MAX_GREEN_S
@@ -164,7 +164,7 @@ def test_the_report_by_hand(tmp_path, small):
     assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in said
     assert "A search map" not in text  # the committed search maps are cologne3 and ingolstadt7
     # grid4x4 only has learners; 31 <= 32.95 (IDQN) and 31 < 32 (max-wave)
-    assert "learners tested on 1 of 1 maps; our best learner at or below RESCO's best published learner on 1 of the 1 of them with published numbers, and below our best rule-based controller on 1 of 1." in text
+    assert "learners tested on 1 of 1 maps; the headline learner (`best/` of the first configuration tested) at or below RESCO's best published learner on 1 of the 1 of them with published numbers, and below our best rule-based controller on 1 of 1." in text
     searched = replace(plan, resco_search=replace(plan.resco_search, maps=("grid4x4", "cologne3")))
     report_resco(tmp_path, searched.scale("reduced"), searched)
     assert "## grid4x4\n\nA search map: the learner configuration was chosen on its validation episodes" in (tmp_path / "resco" / "README.md").read_text()
@@ -209,3 +209,14 @@ def test_lane_max_pressure_meets_its_targets_below_or_slightly_above():
 def test_a_map_without_learners_names_its_best_rule_based_controller():
     rows = [{"kind": "controller", "controller": c, "trip_delay_s": d} for c, d in (("max-wave", 18.5), ("fixed-time", 35.9))]
     assert targets(rows, {}) == "no learner finished yet; our best rule-based controller max-wave 18.5 s"
+
+
+def test_the_targets_judge_the_first_configurations_best_learners_not_the_lowest_test_row():
+    rows = [
+        {"kind": "controller", "controller": "max-wave", "trip_delay_s": 30.0},
+        {"kind": "learner", "controller": "chosen (best)", "trip_delay_s": 33.0},
+        {"kind": "learner", "controller": "chosen (final)", "trip_delay_s": 29.0},
+        {"kind": "learner", "controller": "other (best)", "trip_delay_s": 20.0},
+    ]
+    assert headline(rows)["controller"] == "chosen (best)"
+    assert targets(rows, {}) == "learner chosen (best) 33.0 s; our best rule-based controller (max-wave 30.0 s) NOT beaten"

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ import numpy as np
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.plan import Plan
 from sb3_tsc.reproduce.resco import ROOT, TESTS, controller_key, test_key, train_key
+from sb3_tsc.reproduce.resco_search import ROOT as SEARCH_ROOT
 from sb3_tsc.reproduce.specs import Scale
 from sb3_tsc.reproduce.tables import REFERENCE, ci95, load_summaries, markdown_table, read_episodes_csv, write_csv
 
@@ -145,15 +147,21 @@ def _versus(ours: float, name: str, theirs: float | None, slack: float = 0.0) ->
     return f"vs RESCO {name} {theirs:g} s: {pct:+.1f} % ({verdict})"
 
 
+def headline(rows: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The learner row the targets judge: the ``best/`` learners of the first configuration with
+    test runs (rows come in the order of the configurations, the search's choice first). It is
+    fixed before any test is read: never the lowest of several test rows."""
+    return next((r for r in rows if r["kind"] == "learner" and r["controller"].endswith("(best)") and math.isfinite(r["trip_delay_s"])), None)
+
+
 def targets(rows: list[dict[str, Any]], refs: dict[str, float | None]) -> str:
-    """The map's targets in one line: does our best learner reach RESCO's best published learner and
-    beat our best rule-based controller; how our lane Max Pressure compares with RESCO's MP and Greedy."""
-    learners = [r for r in rows if r["kind"] == "learner" and math.isfinite(r["trip_delay_s"])]
+    """The map's targets in one line: does the headline learner reach RESCO's best published learner
+    and beat our best rule-based controller; how our lane Max Pressure compares with RESCO's MP and Greedy."""
     rules = [r for r in rows if r["kind"] == "controller" and math.isfinite(r["trip_delay_s"])]
     parts = []
-    if learners:
-        best = min(learners, key=lambda r: r["trip_delay_s"])
-        said = f"best learner {best['controller']} {best['trip_delay_s']:.1f} s"
+    best = headline(rows)
+    if best is not None:
+        said = f"learner {best['controller']} {best['trip_delay_s']:.1f} s"
         theirs = [(refs[n], n) for n in LEARNERS if refs.get(n) is not None]
         if theirs:
             value, name = min(theirs)
@@ -217,22 +225,22 @@ def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: 
 
 
 def overview(by_map: dict[str, list[dict[str, Any]]], refs: dict[str, dict[str, float | None]]) -> str:
-    """The learner targets over all maps in one line: on how many maps our best learner reaches
+    """The learner targets over all maps in one line: on how many maps the headline learner reaches
     RESCO's best published learner, and beats our best rule-based controller."""
     reached, published_maps, beaten, trained = 0, 0, 0, 0
     for m, rows in by_map.items():
-        learners = [r["trip_delay_s"] for r in rows if r["kind"] == "learner" and math.isfinite(r["trip_delay_s"])]
+        row = headline(rows)
         rules = [r["trip_delay_s"] for r in rows if r["kind"] == "controller" and math.isfinite(r["trip_delay_s"])]
-        if not learners:
+        if row is None:
             continue
         trained += 1
-        beaten += bool(rules) and min(learners) < min(rules)
+        beaten += bool(rules) and row["trip_delay_s"] < min(rules)
         theirs = [refs.get(m, {}).get(n) for n in LEARNERS if refs.get(m, {}).get(n) is not None]
         if theirs:
             published_maps += 1
-            reached += min(learners) <= min(theirs)
+            reached += row["trip_delay_s"] <= min(theirs)
     return (
-        f"**Overview**: learners tested on {trained} of {len(by_map)} maps; our best learner at or below RESCO's best published learner on "
+        f"**Overview**: learners tested on {trained} of {len(by_map)} maps; the headline learner (`best/` of the first configuration tested) at or below RESCO's best published learner on "
         f"{reached} of the {published_maps} of them with published numbers, and below our best rule-based controller on {beaten} of {trained}."
     )
 
@@ -244,6 +252,9 @@ def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         return []
     refs = published()
     root = Path(root)
+    chosen = _json(root / SEARCH_ROOT / "chosen.json").get("candidate")
+    if chosen in sec.configs:  # the search's choice is the headline wherever it has been tested
+        sec = replace(sec, configs=(chosen, *(c for c in sec.configs if c != chosen)))
     by_map = {m: controller_rows(root, m, sec, refs.get(m, {})) + learner_rows(root, m, sec, refs.get(m, {})) for m in sec.maps}
     by_map = {m: rows for m, rows in by_map.items() if rows}
     if not by_map:
