@@ -45,8 +45,35 @@ def _distinct(value: tuple[str, ...], where: str, key: str) -> tuple[str, ...]:
     return value
 
 
+class PerScaleRuns:
+    """The per-scale settings shared by ``[resco]`` and ``[resco-search]``: training episodes
+    (``DEFAULT_EPISODES`` for scales not named), episode length and validation interval."""
+
+    TABLE: ClassVar[str]
+    DEFAULT_EPISODES: ClassVar[int]
+    train_episodes: Any
+    episode_s: Any
+    validation_every: Any
+
+    def per_scale_settings(self) -> list[tuple[str, Any]]:
+        """The settings that may be tables by scale, as ``(key, value)``."""
+        return [("train_episodes", self.train_episodes), ("episode_s", self.episode_s), ("validation_every", self.validation_every)]
+
+    def train_episodes_at(self, scale: Scale) -> int:
+        """Training episodes (per configuration and map) at ``scale``."""
+        return int(at_scale(self.train_episodes, scale.name, self.TABLE, "train_episodes", self.DEFAULT_EPISODES))
+
+    def episode_s_at(self, scale: Scale) -> float | str:
+        """Episode length at ``scale``: seconds, or ``"hour"`` (the map's own)."""
+        return at_scale(self.episode_s, scale.name, self.TABLE, "episode_s", HOUR)
+
+    def validation_every_at(self, scale: Scale) -> int | None:
+        """Validation interval at ``scale`` (None: the configuration's own)."""
+        return at_scale(self.validation_every, scale.name, self.TABLE, "validation_every", None)
+
+
 @dataclass(frozen=True, kw_only=True)
-class RescoPlan:
+class RescoPlan(PerScaleRuns):
     """``[resco]``: rule-based controllers and trained learners on RESCO's maps, under each map's protocol.
 
     Parameters
@@ -72,6 +99,7 @@ class RescoPlan:
     """
 
     TABLE: ClassVar[str] = "[resco]"
+    DEFAULT_EPISODES: ClassVar[int] = RESCO_EPISODES
     maps: tuple[str, ...] = tuple(RESCO_MAPS)
     controllers: tuple[str, ...] = RESCO_CONTROLLERS
     test_seeds: tuple[int, ...] = TEST_SEEDS
@@ -116,22 +144,6 @@ class RescoPlan:
                     f"choose test seeds no training uses, e.g. test_seeds = {shown(list(TEST_SEEDS))}"
                 )
 
-    def per_scale_settings(self) -> list[tuple[str, Any]]:
-        """The settings that may be tables by scale, as ``(key, value)``."""
-        return [("train_episodes", self.train_episodes), ("episode_s", self.episode_s), ("validation_every", self.validation_every)]
-
-    def train_episodes_at(self, scale: Scale) -> int:
-        """Training episodes at ``scale``."""
-        return int(at_scale(self.train_episodes, scale.name, self.TABLE, "train_episodes", RESCO_EPISODES))
-
-    def episode_s_at(self, scale: Scale) -> float | str:
-        """Episode length at ``scale``: seconds, or ``"hour"`` (the map's own)."""
-        return at_scale(self.episode_s, scale.name, self.TABLE, "episode_s", HOUR)
-
-    def validation_every_at(self, scale: Scale) -> int | None:
-        """Validation interval at ``scale`` (None: the configuration's own)."""
-        return at_scale(self.validation_every, scale.name, self.TABLE, "validation_every", None)
-
     def describe(self, scale: Scale) -> str:
         """The section at ``scale`` in words."""
         length = self.episode_s_at(scale)
@@ -146,7 +158,7 @@ class RescoPlan:
 
 
 @dataclass(frozen=True, kw_only=True)
-class RescoSearchPlan:
+class RescoSearchPlan(PerScaleRuns):
     """``[resco-search]``: candidate configurations compared on a few benchmark maps, validation only.
 
     Parameters
@@ -171,6 +183,7 @@ class RescoSearchPlan:
     """
 
     TABLE: ClassVar[str] = "[resco-search]"
+    DEFAULT_EPISODES: ClassVar[int] = SEARCH_EPISODES
     maps: tuple[str, ...] = ("cologne3", "ingolstadt7")
     candidates: tuple[str, ...] = ("resco-dqn", "resco-ppo", "resco-dqn-shared", "resco-ppo-shared", "resco-dqn-pressure")
     reference: str = "max-wave"
@@ -207,22 +220,6 @@ class RescoSearchPlan:
         for seed, what in ((self.train_seed, "train_seed"), (self.validation_seed, f"the validation seed of train_seed {self.train_seed}")):
             if seed in test_seeds:
                 raise ConfigError(f"{self.TABLE} {what} is {seed}, a test seed of [resco]; choose another train_seed, e.g. train_seed = 2000")
-
-    def per_scale_settings(self) -> list[tuple[str, Any]]:
-        """The settings that may be tables by scale, as ``(key, value)``."""
-        return [("train_episodes", self.train_episodes), ("episode_s", self.episode_s), ("validation_every", self.validation_every)]
-
-    def train_episodes_at(self, scale: Scale) -> int:
-        """Training episodes per candidate and map at ``scale``."""
-        return int(at_scale(self.train_episodes, scale.name, self.TABLE, "train_episodes", SEARCH_EPISODES))
-
-    def episode_s_at(self, scale: Scale) -> float | str:
-        """Episode length at ``scale``: seconds, or ``"hour"`` (the map's own)."""
-        return at_scale(self.episode_s, scale.name, self.TABLE, "episode_s", HOUR)
-
-    def validation_every_at(self, scale: Scale) -> int | None:
-        """Validation interval at ``scale`` (None: the candidate's own)."""
-        return at_scale(self.validation_every, scale.name, self.TABLE, "validation_every", None)
 
     def describe(self, scale: Scale) -> str:
         """The search at ``scale`` in words."""
