@@ -61,6 +61,11 @@ def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -
             # a dict is a table read from a file, built into its dataclass by the caller
             if not isinstance(value, dict) and (not dataclasses.is_dataclass(value) or isinstance(value, type)):
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not a table of settings; write [{f.name}] with its keys, or leave it out")
+        elif any(k.startswith("dict[") for k in kinds):  # a free table, e.g. an optimizer's keyword arguments
+            if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+                raise ConfigError(f"{where} setting {f.name}={value!r} is not a table; write [{f.name}] with its keys, or leave it out")
+            if not _finite_throughout(value):
+                raise ConfigError(f"{where} setting {f.name}={value!r} holds a value that is not a finite number; give finite numbers")
         elif "str" in kinds:
             if not isinstance(value, (str, os.PathLike)):  # a path stands for its text
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not text; write e.g. {f.name} = {f.default!r}")
@@ -78,6 +83,19 @@ def check_setting_types(config, where: str, infinite_ok: tuple[str, ...] = ()) -
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not a number; write e.g. {f.name} = {_example(f, 1.0)}")
             if math.isnan(value) or (math.isinf(value) and f.name not in infinite_ok):
                 raise ConfigError(f"{where} setting {f.name}={value!r} is not a finite number; give a number such as {_example(f, 1.0)}")
+
+
+def _finite_throughout(value) -> bool:
+    """Whether no number anywhere inside ``value`` (nested tables and lists) is NaN or infinite."""
+    import math
+
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, dict):
+        return all(_finite_throughout(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return all(_finite_throughout(v) for v in value)
+    return True
 
 
 def _example(f, fallback: float) -> str:

@@ -292,6 +292,8 @@ def test_lockstep_stores_one_transition_per_decision(tmp_path):
         ({"learner": {"hidden": 32}}, "hidden=32 is not a list"),
         ({"learner": {"hidden": [32, 0]}}, "layer sizes >= 1"),
         ({"learner": {"learning_rate": float("nan")}}, "learning_rate=nan is not a finite number"),
+        ({"learner": {"optimizer_kwargs": float("nan")}}, "optimizer_kwargs=nan is not a table"),
+        ({"learner": {"optimizer_kwargs": {"betas": [0.9, float("inf")]}}}, "holds a value that is not a finite number"),
         ({"env": {"timing": {"max_green_s": float("nan")}}}, "max_green_s=nan"),
         ({"reward_scale": float("inf")}, "reward_scale=inf is not a finite number"),
     ],
