@@ -2,13 +2,13 @@
 
     python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
 
-One invocation prints five sections (each measurement in its own fresh process, so its peak
+One invocation prints six sections (each measurement in its own fresh process, so its peak
 memory is its own):
 
-modes     On five networks whose inputs are made at benchmark time (the thesis grid on its test
+modes     On four networks whose inputs are made at benchmark time (the thesis grid on its test
           demand; a light two-way grid with turn lanes and a random network from ``netgenerate``
-          with ``randomTrips.py`` trips; SUMO's spider network; with ``--peer``, the RESCO 4 x 4
-          grid that ships with sumo-rl), all under 5 s decisions, 3 s yellow, 10/60 s min/max
+          with ``randomTrips.py`` trips; SUMO's spider network) and, with ``--peer``, RESCO's
+          grid4x4, arterial4x4 and cologne8 that ship with sumo-rl, all under 5 s decisions, 3 s yellow, 10/60 s min/max
           green and no warm-up: simulated seconds per wall second, share of wall time inside
           SUMO's own ``simulationStep``, Python cost per agent decision and peak RSS of
             SUMO alone (the network's programs, nothing but ``simulationStep``),
@@ -18,8 +18,10 @@ modes     On five networks whose inputs are made at benchmark time (the thesis g
             with ``--peer sumo-rl``, sumo-rl 1.4.5's ``SumoEnvironment`` (gym dict interface,
               libsumo, SUMO_HOME set for it alone) with random actions under the same rules
               (target: this env at least 1.2x its speed),
-            one episode of S2R2L training with the thesis configuration (target >= 85 % in
-              SUMO's step), and greedy evaluation of the learners it produced (>= 90 %).
+            one episode of S2R2L training with the thesis configuration, its simulation in the
+              learners' process so that SUMO's step is timed, learners one after another and
+              batched (target >= 85 % in SUMO's step), and greedy evaluation of the learners it
+              produced (>= 90 %).
 scaling   Square grids of 2 x 2 to 12 x 12 under Max Pressure at the same demand per entrance
           as the 4 x 4 test schedule: cost per simulated second and per agent, peak RSS.
 memory    Peak RSS of a 16-agent S2R2L training episode whose 16 replay buffers are full
@@ -29,6 +31,11 @@ parallel  A sweep of independent runs with 1 and 2 local worker processes (targe
 cluster   A real Ray cluster on this machine (``ray start --head`` on 127.0.0.1 and a second node
           joined with ``ray start --address``, one CPU each): the sweep sent to it with
           ``--address`` against one local worker; both nodes are stopped at the end.
+training  A tuned S2R2L training on the thesis grid (16 learners, 20000 s episodes) and
+          ``resco-dqn`` on each benchmark map under its protocol (fetched at first use): wall time
+          of the last training episode per 1000 simulated s, over SUMO alone on that episode
+          (target for the thesis grid: at most 1.4x); the thesis grid also as runs trained before
+          pipelining and batched updates were the defaults, for the gain.
 
 Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
 one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.

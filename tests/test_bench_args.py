@@ -63,6 +63,10 @@ BAD = [
     (["--seed", str(2**32)], f"argument --seed: {2**32} is above {2**32 - 1}"),
     (["--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
     (["--skip", "everything"], "invalid choice: 'everything'"),
+    (["--training-episodes", "0"], "argument --training-episodes: 0 is below 1; give 1 to 50 episodes"),
+    (["--training-episodes", "51"], "argument --training-episodes: 51 is above 50"),
+    (["--training-seconds", "nan"], "argument --training-seconds: nan is not a finite number"),
+    (["--training-maps", "paris"], "argument --training-maps: invalid choice: 'paris'"),
 ]
 
 
@@ -78,7 +82,7 @@ def test_every_numeric_option_refuses_nan_inf_and_negatives(parser):
     """No numeric option is left unchecked: each refuses NaN, infinity and -1."""
     numeric = [a for a in parser._actions if a.option_strings and isinstance(a.default, (int, float, list)) and not isinstance(a.default, bool) and a.choices is None]
     names = {a.option_strings[0] for a in numeric}
-    assert names == {"--seconds", "--seed", "--scaling", "--scaling-seconds", "--memory-seconds", "--sweep-runs", "--sweep-seconds", "--train-episodes", "--train-seconds"}
+    assert names == {"--seconds", "--seed", "--scaling", "--scaling-seconds", "--memory-seconds", "--sweep-runs", "--sweep-seconds", "--train-episodes", "--train-seconds", "--training-seconds", "--training-episodes"}
     for action in numeric:
         for text in ("nan", "inf", "-1"):
             code, stderr = parse_failure(parser, [action.option_strings[0], text])
@@ -95,6 +99,8 @@ def test_the_defaults_and_the_shortest_values_parse(parser):
     )  # fmt: skip
     assert shortest.scaling == [1, 30] and shortest.memory_seconds == 2000.0 and shortest.seed == 2**32 - 1
     assert parser.parse_args(["--scaling"]).scaling == []  # no sizes: the section is left out
+    assert (args.training_seconds, args.training_episodes, len(args.training_maps)) == (20000.0, 2, 8)
+    assert parser.parse_args(["--training-maps"]).training_maps == []  # the thesis grid only
 
 
 @pytest.mark.parametrize(

@@ -15,6 +15,7 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce import Plan, Scale, load_plan, plan_runs, scale_from_plan
 from sb3_tsc.reproduce.executor import Schedule, check_folders, run_config
+from sb3_tsc.reproduce.specs import RunSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN = ROOT / "experiments" / "configs" / "reproduce.toml"
@@ -207,3 +208,24 @@ def test_a_finished_training_is_skipped_whatever_json_holds_its_infinite_setting
     assert set(Schedule(runs, out, echo=False, configs_dir=CONFIGS).status.values()) == {"skipped (finished)"}
     write_json(folder / "config.json", json.loads((folder / "config.json").read_text()))  # as the toolkit writes it now
     assert set(Schedule(runs, out, echo=False, configs_dir=CONFIGS).status.values()) == {"skipped (finished)"}
+
+
+def test_a_training_is_compared_on_the_settings_its_algorithm_uses(tmp_path):
+    """A DQN run's learner settings count; a PPO run's DQN learner settings, unused, do not."""
+    out = tmp_path / "results"
+    plan = load_plan(write_plan(tmp_path, small_plan(600.0)))
+    runs = [r for r in plan_runs(["testing"], plan.scale("quick"), plan) if r.kind == "train"]
+    folder = interrupted_training(out, plan)
+    saved = json.loads((folder / "config.json").read_text())
+    saved["train"]["learner"]["batch_size"] += 1
+    (folder / "config.json").write_text(json.dumps(saved))
+    with pytest.raises(ConfigError, match="learner.batch_size was 65, is now 64"):
+        check_folders(runs, out, CONFIGS)
+    ppo = RunSpec(runs[0].key, "train", {**runs[0].params, "config": "ppo"})
+    expected = run_config(ppo, out, CONFIGS).to_dict()
+    assert expected["algorithm"] == "ppo"
+    (folder / "config.json").write_text(json.dumps({"train": {**expected, "learner": saved["train"]["learner"]}}))
+    check_folders([ppo], out, CONFIGS)  # not refused
+    (folder / "config.json").write_text(json.dumps({"train": {**expected, "ppo": {**expected["ppo"], "n_epochs": 3}}}))
+    with pytest.raises(ConfigError, match="ppo.n_epochs was 3"):
+        check_folders([ppo], out, CONFIGS)

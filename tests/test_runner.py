@@ -17,6 +17,7 @@ import pytest
 import torch as th
 from fake_env import AGENTS, FakeSignalEnv, target_action
 
+from sb3_tsc.errors import WorkerError
 from sb3_tsc.learners import make_learner
 from sb3_tsc.runner import EnvFactory, TrainConfig, checkpoint_config, evaluate, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners, load_runner_state
@@ -125,11 +126,15 @@ class CrashingEnv(FakeSignalEnv):
         return super().step(actions)
 
 
-def test_resume_after_a_crash_continues_exactly(tmp_path):
+CRASHED = (RuntimeError, WorkerError)  # raised in this process, or reported by the simulation's worker
+
+
+@pytest.mark.parametrize("pipelined", [True, False])
+def test_resume_after_a_crash_continues_exactly(tmp_path, pipelined):
     straight, crashed = tmp_path / "straight", tmp_path / "crashed"
-    train(config(), straight, progress=False, echo=False, factory=FAKE)
-    with pytest.raises(RuntimeError, match="simulated crash"):
-        train(config(), crashed, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
+    train(config(pipelined=pipelined), straight, progress=False, echo=False, factory=FAKE)
+    with pytest.raises(CRASHED, match="simulated crash"):
+        train(config(pipelined=pipelined), crashed, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
     assert latest_checkpoint(crashed).name == "episode-0002" and len(rows(crashed)) == 2
     train(None, crashed, resume=True, progress=False, echo=False, factory=FAKE)
     assert rows(straight) == rows(crashed)
@@ -144,7 +149,7 @@ def test_a_run_resumed_without_its_replay_buffers_refills_them_before_learning(t
     # steps straight; resumed after 40 steps, 19 before and 9 after (steps 44, 46, ..., 60).
     straight, crashed = tmp_path / "straight", tmp_path / "crashed"
     train(config(save_replay_buffers=False), straight, progress=False, echo=False, factory=FAKE)
-    with pytest.raises(RuntimeError, match="simulated crash"):
+    with pytest.raises(CRASHED, match="simulated crash"):
         train(config(save_replay_buffers=False), crashed, progress=False, echo=False, factory=EnvFactory(env_class=CrashingEnv, warmup_controller=None))
     assert not (latest_checkpoint(crashed) / "buffers").exists()
     train(None, crashed, resume=True, progress=False, echo=False, factory=FAKE)
@@ -381,3 +386,22 @@ def test_an_episode_trained_again_after_a_kill_is_plotted_once(tmp_path, monkeyp
             steps += [e.step for e in acc.Scalars(tag)]
     assert sorted(steps) == [0, 1, 2]
     assert [r["episode"] for r in rows(run)] == ["0", "1", "2"]
+
+
+def test_learner_points_are_means_over_ten_learning_steps_and_an_episode_end_writes_the_rest(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from sb3_tsc.runner.logging import RunLogger
+
+    logger = RunLogger(tmp_path)
+    for update in range(1, 26):  # learning steps at control steps 2, 4, ..., 50
+        logger.learner("X11", {"loss": float(update), "td_error_abs": 1.0, "q_mean": -update, "per_beta": float("nan")}, 0.5, 2 * update)
+    logger.episode({"episode": 0})
+    logger.close()
+    (events,) = (tmp_path / "tb").glob("events.out.tfevents.*")
+    acc = EventAccumulator(str(events))
+    acc.Reload()
+    loss = [(e.step, e.value) for e in acc.Scalars("losses/X11/loss")]
+    assert loss == [(20, 5.5), (40, 15.5), (50, 23.0)]  # means of 1..10, 11..20 and 21..25
+    assert [e.value for e in acc.Scalars("charts/X11/q_mean")] == [-5.5, -15.5, -23.0]
+    assert "charts/X11/per_beta" not in acc.Tags()["scalars"]  # PER off: no beta to plot

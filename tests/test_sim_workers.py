@@ -119,3 +119,31 @@ def test_workers_store_one_transition_per_decision(tmp_path):
             # decisions only: no more transitions than control steps, together no more steps than
             # the episode's 10, and the episode's end closes the last one
             assert 1 <= n <= CONTROL_STEPS and steps.sum() <= CONTROL_STEPS and stream.dones[n - 1, 0] == 1
+
+
+def test_one_pipelined_simulation_runs_in_its_own_process_and_learns_as_often(one_worker_run, tmp_path):
+    """Pipelined (the default) one simulation runs in a worker process, SUMO working in
+    workers/0/; in the learners' process otherwise. Either way the same seeds and schedules."""
+    from sb3_tsc.runner.checkpoint import load_learners
+
+    run, summaries = one_worker_run
+    assert small_config().pipelined and (run / "workers" / "0" / "sumo").is_dir() and not (run / "sumo").exists()
+    in_process = tmp_path / "in-process"
+    sequential = train(small_config(pipelined=False), in_process, progress=False, echo=False)
+    assert (in_process / "sumo").is_dir() and not (in_process / "workers").exists()
+    assert [s["sumo_seed"] for s in sequential] == [s["sumo_seed"] for s in summaries]
+    spaces = EnvFactory().training(small_config(), tmp_path / "spaces").spaces()
+    for folder in (run, in_process):
+        learners = load_learners(latest_checkpoint(folder), spaces, load_buffers=False)
+        assert {m.num_timesteps for m in learners.values()} == {20} and {m.learning_steps for m in learners.values()} == {5}
+
+
+def test_a_saved_configuration_without_the_pipelined_setting_resumes_as_it_trained():
+    from sb3_tsc.runner import TrainConfig
+
+    saved = small_config().to_dict()
+    del saved["pipelined"]
+    assert TrainConfig.from_saved(saved).pipelined is False  # one simulation in the learners' process
+    assert TrainConfig.from_saved({**saved, "sim_workers": 2}).pipelined is True  # K workers always overlapped
+    assert TrainConfig.from_saved({**saved, "pipelined": False, "sim_workers": 2}).pipelined is False
+    assert TrainConfig.from_dict(saved).pipelined is True  # a new run: the default

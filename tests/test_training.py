@@ -93,7 +93,8 @@ def test_two_episodes_write_checkpoints_tensorboard_and_csv(tmp_path, quick_conf
 
 # A 2-episode S2R2L training as the code wrote it before its runner was reorganised (SUMO 1.28.0,
 # torch 2.13.0 CPU), with the settings of that time (gradients clipped at 10, dropout after the
-# first layer, a transition every control step). The episode rows are exact: SUMO is deterministic
+# first layer, a transition every control step, learners one after another acting after learning in
+# the simulation's process). The episode rows are exact: SUMO is deterministic
 # and the learners' greedy choices do not move with rounding. The weights are compared to a
 # tolerance: their last bits depend on the CPU's kernels (measured: 2.4e-7 of a tensor's norm
 # between torch's AVX2 and default kernels), while a 0.1 % change of the learning rate moves them
@@ -162,7 +163,8 @@ def test_training_gives_the_pinned_rows_and_weights(tmp_path, quick_config):
     legacy = tmp_path / "legacy.toml"
     legacy_text = text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"')
     legacy_text = legacy_text.replace('train_demand = "train"', 'train_demand = "train-literal"')
-    legacy.write_text(legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"'))
+    legacy_text = legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"\nbatched_updates = false')
+    legacy.write_text("pipelined = false\n" + legacy_text)  # one after another, in this process, as then
     run = tmp_path / "run"
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr

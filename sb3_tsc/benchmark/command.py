@@ -13,6 +13,7 @@ from sb3_tsc.benchmark.options import make_parser
 from sb3_tsc.benchmark.parallel import section_cluster, section_parallel
 from sb3_tsc.benchmark.peer import peer_package
 from sb3_tsc.benchmark.scaling import section_scaling
+from sb3_tsc.benchmark.training import section_training
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,5 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         section_parallel(args.sweep_runs, args.sweep_seconds, args.train_episodes, args.train_seconds, args.seed)
     if "cluster" not in args.skip:
         section_cluster(args.sweep_runs, args.sweep_seconds)
+    if "training" not in args.skip:
+        section_training(args.training_seconds, args.training_episodes, args.training_maps, args.seed)
     print(f"\nbenchmark wall time {time.perf_counter() - started:.0f} s")
     return 0

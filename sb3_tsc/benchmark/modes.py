@@ -18,7 +18,7 @@ MODES = [
     ("max-pressure", "env, Max Pressure", "env"),
     ("random", "env, random actions", "env"),
     ("sumo-rl", "sumo-rl 1.4.5, random actions", "peer"),
-    ("training", "S2R2L training, thesis config", 85.0),
+    ("training", "S2R2L training, one at a time", 85.0),
     ("training-batched", "  the same, batched updates", 85.0),
     ("evaluation", "greedy evaluation, all learners", 90.0),
 ]

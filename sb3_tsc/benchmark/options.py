@@ -9,9 +9,10 @@ import math
 from typing import Callable
 
 from sb3_tsc.benchmark.settings import CONFIGS
+from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS
 
 DESCRIPTION = "Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy."
-SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster")
+SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster", "training")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -115,4 +116,24 @@ def make_parser() -> argparse.ArgumentParser:
         help="training episodes for K = 1 vs 2, even (default 2)",
     )
     p.add_argument("--train-seconds", type=episode_seconds(1800), default=1800.0, help="their length (default 1800)")
+    p.add_argument(
+        "--training-seconds",
+        type=episode_seconds(20000),
+        default=20000.0,
+        help="episode length of the training section's thesis-grid trainings (default 20000: the thesis's)",
+    )
+    p.add_argument(
+        "--training-episodes",
+        type=whole_number(1, 50, "1 to 50 episodes"),
+        default=2,
+        help="their episodes; the last is timed (default 2: the first fills the replay buffers)",
+    )
+    p.add_argument(
+        "--training-maps",
+        nargs="*",
+        choices=list(RESCO_MAPS),
+        default=list(RESCO_MAPS),
+        metavar="MAP",
+        help="benchmark maps of the training section, fetched at first use (default: all 8; none: the thesis grid only)",
+    )
     return p

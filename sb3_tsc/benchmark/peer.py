@@ -38,10 +38,14 @@ def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, fl
         import traci
         from sumo_rl import SumoEnvironment
 
-    extra = " ".join(network["sumo_args"]) or None
+    args = list(network["sumo_args"])
+    if "--begin" in args:  # sumo-rl passes begin_time itself
+        k = args.index("--begin")
+        del args[k : k + 2]
+    extra = " ".join(args) or None
     env = SumoEnvironment(
         net_file=network["net"], route_file=network["routes"], num_seconds=int(seconds), delta_time=5, yellow_time=3,
-        min_green=10, max_green=60, sumo_seed=seed, sumo_warnings=False, additional_sumo_cmd=extra,
+        min_green=10, max_green=60, sumo_seed=seed, sumo_warnings=False, additional_sumo_cmd=extra, begin_time=int(network.get("begin_s", 0)),
     )  # fmt: skip
     spent = [0.0]
     original = traci.simulationStep

@@ -26,10 +26,10 @@ def run_sumo_alone(network: dict[str, Any], seconds: float, seed: int, work_dir:
     api = sim.start(env.sumo_command_args(sumo_seed))
     for light, spec in env.lights.items():  # SUMO starts on the env's program, loaded last
         api.trafficlight.setProgram(light, spec.program_id)
-    t, steps = 0.0, 0
+    t, steps, begin = 0.0, 0, api.simulation.getTime()
     while t < seconds:
         t += config.timing.control_step_s
-        api.simulationStep(t)
+        api.simulationStep(begin + t)
         steps += 1
     wall = time.perf_counter() - t0
     sim.close()
@@ -96,15 +96,13 @@ def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> 
 
 
 def run_training(network: dict[str, Any], seconds: float, seed: int, work_dir: Path, batched: bool = False) -> tuple[float, int]:
-    """One S2R2L training episode, thesis config (``batched``: the learners due at a step learn
-    in one stacked pass): (wall s, control steps)."""
+    """One S2R2L training episode, thesis config, the simulation in this process so that SUMO's
+    step is timed (``batched``: the learners due at a step learn in one stacked pass, else one
+    after another): (wall s, control steps)."""
     from sb3_tsc.runner import train
 
-    config = thesis_config(seconds, seed, network)
-    folder = work_dir / "training"
-    if batched:
-        config = config.with_overrides(learner={"batched_updates": True})
-        folder = work_dir / "training-batched"
+    config = thesis_config(seconds, seed, network).with_overrides(pipelined=False, learner={"batched_updates": batched})
+    folder = work_dir / ("training-batched" if batched else "training")
     t0 = time.perf_counter()
     train(config, folder, progress=False, echo=False, scenario=scenario_of(network))
     return time.perf_counter() - t0, config.control_steps_per_episode

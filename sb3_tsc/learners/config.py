@@ -83,8 +83,9 @@ class LearnerConfig:
     equal-shaped networks in one batched gradient step
     (:func:`~sb3_tsc.learners.batched_update.train_together`). Each learner's samples, dropout
     masks, optimizer state and priorities stay its own and come in the same order, so the result
-    is that of learning one after another up to float rounding, not bit for bit; off by default,
-    the order of operations of the recorded runs.
+    is that of learning one after another up to float rounding, not bit for bit. On by default
+    (16 small networks learn several times faster together); false: one after another, in the
+    order of operations of runs recorded before it became the default.
     """
 
     batch_size: int = 64
@@ -106,7 +107,7 @@ class LearnerConfig:
     dropout_at: str = "input"
     double_q: bool = True
     decisions: str = "choice_points"
-    batched_updates: bool = False
+    batched_updates: bool = True
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     per: PERConfig = field(default_factory=PERConfig)
 

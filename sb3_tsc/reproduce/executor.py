@@ -63,7 +63,7 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
     elif run.kind == "fine-tune":
         execute_fine_tune(run, Path(root), run_scenario)
     elif run.kind == "train" and latest_checkpoint(out) is not None:
-        config = TrainConfig.from_dict(load_runner_state(latest_checkpoint(out))["config"])
+        config = TrainConfig.from_saved(load_runner_state(latest_checkpoint(out))["config"])
         # runs checkpointed before trainings saved their scenario get it from the plan
         scenario = None if config.scenario is not None else run_scenario(run.params, config.train_demand, config.rows, config.cols)
         train(None, out, resume=True, progress=False, echo=False, scenario=scenario)

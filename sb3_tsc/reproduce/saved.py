@@ -50,6 +50,8 @@ def check_settings(root: Path, run: RunSpec, configs_dir: Path | None = None) ->
     if run.kind == "train" and configs_dir is not None and (folder / "config.json").is_file():
         saved = _jsonable(json.loads((folder / "config.json").read_text())["train"])
         expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict())
+        if saved.get("algorithm") == "ppo" and expected.get("algorithm") == "ppo":
+            saved, expected = ({k: v for k, v in d.items() if k != "learner"} for d in (saved, expected))  # DQN settings: unused
         change = first_change(saved, expected, saved_only=True)
         if change is not None:
             path, old, new = change

@@ -81,7 +81,7 @@ def execute_fine_tune(run: RunSpec, root: Path, scenario_of: Any) -> None:
 
     p = run.params
     ckpt = resolve_checkpoint(root / p["checkpoint"])
-    train_cfg = TrainConfig.from_dict(load_runner_state(ckpt)["config"])
+    train_cfg = TrainConfig.from_saved(load_runner_state(ckpt)["config"])
     sim = scenario_of({k: v for k, v in p.items() if k != "reality"}, "test", train_cfg.rows, train_cfg.cols)
     real = scenario_of(p, "test", train_cfg.rows, train_cfg.cols)
     env_cfg = checkpoint_config(ckpt, scenario=sim, env={"episode_s": p["seconds"], "seed": real_evaluation_seed(p["seed"])}).env

@@ -197,7 +197,7 @@ def best_state(best: Path) -> dict[str, Any]:
 def saved_config(state: dict[str, Any], checkpoint: Path) -> TrainConfig:
     """The training configuration a runner state holds (one-line errors for a damaged one)."""
     try:
-        return TrainConfig.from_dict(state["config"])
+        return TrainConfig.from_saved(state["config"])
     except ConfigError as exc:
         raise CheckpointError(f"the configuration saved in '{checkpoint}' is invalid ({exc}); give a checkpoint written by train") from None
     except (TypeError, ValueError, AttributeError, KeyError) as exc:

@@ -67,7 +67,14 @@ class TrainConfig:
         Simulation worker processes K feeding the (independent) learners: K episodes run at once,
         each learner keeps one replay stream per worker, and every schedule counts transitions,
         so K only changes the wall time and the order in which experience arrives. 1 (default)
-        runs the simulation in the learners' process. ``episodes`` must be a multiple of K.
+        runs one simulation. ``episodes`` must be a multiple of K.
+    pipelined:
+        Overlap simulation and learning (default): the simulations run in their own processes,
+        and as soon as they return a control step the agents choose the next actions and the
+        simulations go on while the learners store and learn from the step, so the actions come
+        from the learners one learning update behind. False: one simulation in the learners'
+        process, acting after learning (how runs saved without this setting trained; loops that
+        cannot act ahead, PPO's, always run so).
     validation_every:
         Every this many training episodes, a greedy episode of the learners on the train demand
         with the run's validation seed (never the test demand): its network delay, trip delay,
@@ -99,6 +106,7 @@ class TrainConfig:
     torch_threads: int = 1
     reward_scale: float = 1.0
     sim_workers: int = 1
+    pipelined: bool = True
     validation_every: int = 0
     scenario: ScenarioConfig | None = None
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -206,6 +214,15 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "TrainConfig":
         return nested_from_dict(cls, data, "training", {"env": EnvConfig, "learner": LearnerConfig, "ppo": PPOConfig})
+
+    @classmethod
+    def from_saved(cls, data: dict[str, Any]) -> "TrainConfig":
+        """The configuration a run saved: settings added since take the behaviour it trained with
+        (a resumed run goes on as it began)."""
+        data = dict(data)
+        if "pipelined" not in data and isinstance(data.get("sim_workers", 1), int):
+            data["pipelined"] = data.get("sim_workers", 1) > 1  # K worker processes always overlapped
+        return cls.from_dict(data)
 
     def with_overrides(self, **changes: Any) -> "TrainConfig":
         """A copy with top-level fields changed (None: unchanged) and ``env``/``learner``/``ppo`` merged.

@@ -8,8 +8,8 @@ The DQN side of the lockstep loop (:mod:`sb3_tsc.runner.rounds`), every control 
     each learner learns / syncs its target on its own schedule
       (batched_updates: those due learn together once every agent has stored the step)
 
-With K worker processes the loop is pipelined: actions then come from the policy one learning
-update behind.
+Pipelined (the default), the simulations run in worker processes and actions come from the
+policy one learning update behind.
 """
 
 from __future__ import annotations

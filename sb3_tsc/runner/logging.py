@@ -5,7 +5,9 @@ Tags: ``episode/avg_delay_s``, ``episode/queue_veh``, ``episode/fuel_ml_s``,
 ``validation/avg_delay_s``, ``validation/trip_delay_s``, ``validation/queue_veh``,
 ``validation/throughput_veh_h`` (step: episode) and per
 learner ``losses/<agent>/loss``, ``losses/<agent>/td_error_abs``, ``charts/<agent>/q_mean``,
-``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start);
+``charts/<agent>/epsilon``, ``charts/<agent>/per_beta`` (step: control steps since the start;
+each point the mean over the learner's last :data:`LEARNER_POINT_UPDATES` learning steps, or
+fewer at an episode's end: one point per update would cost more than the update);
 PPO learners instead log ``losses/<agent>/{loss,policy_gradient_loss,value_loss,entropy_loss}`` and
 ``charts/<agent>/{approx_kl,clip_fraction,explained_variance}`` at every update.
 """
@@ -54,6 +56,10 @@ EPISODE_TAGS = {
     "dropped": "episode/dropped",
 }
 
+LEARNER_POINTS = {"loss": "losses/{}/loss", "td_error_abs": "losses/{}/td_error_abs", "q_mean": "charts/{}/q_mean", "epsilon": "charts/{}/epsilon", "per_beta": "charts/{}/per_beta"}
+LEARNER_POINT_UPDATES = 10
+"""Learning steps of one learner averaged into each of its TensorBoard points."""
+
 PPO_LOSSES = ("loss", "policy_gradient_loss", "value_loss", "entropy_loss")
 PPO_CHARTS = ("approx_kl", "clip_fraction", "explained_variance")
 
@@ -87,15 +93,29 @@ class RunLogger:
         writer.writerows(rows)
         atomic_write_text(self.csv_path, text.getvalue())  # replaced in one step: a kill here loses no episode
         self.writer = SummaryWriter(log_dir=str(Path(run_dir) / "tb"), purge_step=purge_step)
+        self._pending: dict[str, tuple[dict[str, float], int, int]] = {}  # agent -> (sums, updates, last step)
 
     def learner(self, agent: str, stats: dict[str, float], epsilon: float, step: int) -> None:
-        w = self.writer
-        w.add_scalar(f"losses/{agent}/loss", stats["loss"], step)
-        w.add_scalar(f"losses/{agent}/td_error_abs", stats["td_error_abs"], step)
-        w.add_scalar(f"charts/{agent}/q_mean", stats["q_mean"], step)
-        w.add_scalar(f"charts/{agent}/epsilon", epsilon, step)
+        """One learning step of ``agent`` at control step ``step``: summed into its next point."""
+        values = {"loss": stats["loss"], "td_error_abs": stats["td_error_abs"], "q_mean": stats["q_mean"], "epsilon": epsilon}
         if not math.isnan(stats.get("per_beta", float("nan"))):
-            w.add_scalar(f"charts/{agent}/per_beta", stats["per_beta"], step)
+            values["per_beta"] = stats["per_beta"]
+        sums, count, _ = self._pending.get(agent, ({}, 0, step))
+        for key, value in values.items():
+            sums[key] = sums.get(key, 0.0) + float(value)
+        self._pending[agent] = (sums, count + 1, step)
+        if count + 1 >= LEARNER_POINT_UPDATES:
+            self._write_learner(agent)
+
+    def _write_learner(self, agent: str) -> None:
+        sums, count, step = self._pending.pop(agent)
+        for key, total in sums.items():
+            self.writer.add_scalar(LEARNER_POINTS[key].format(agent), total / count, step)
+
+    def flush_learners(self) -> None:
+        """Write every learner's partial point (at an episode's end, before its checkpoint)."""
+        for agent in list(self._pending):
+            self._write_learner(agent)
 
     def policy_update(self, agent: str, stats: dict[str, float], step: int) -> None:
         """One PPO update of ``agent`` (``stats``: the ``train/`` values SB3's ``PPO.train`` records)."""
@@ -108,7 +128,8 @@ class RunLogger:
 
     def episode(self, summary: dict[str, Any]) -> None:
         """The episode's ``episodes.csv`` row: written before its checkpoint (a resume drops the
-        rows of episodes without one)."""
+        rows of episodes without one), with the learners' partial TensorBoard points."""
+        self.flush_learners()
         with self.csv_path.open("a", newline="") as f:
             csv.DictWriter(f, fieldnames=EPISODE_COLUMNS).writerow({k: summary.get(k, "") for k in EPISODE_COLUMNS})
 
@@ -124,4 +145,5 @@ class RunLogger:
         self.writer.flush()
 
     def close(self) -> None:
+        self.flush_learners()
         self.writer.close()

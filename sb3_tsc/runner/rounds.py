@@ -2,7 +2,7 @@
 
 Read top to bottom:
 
-    for each round of K episodes (K = 1: one simulation in this process):
+    for each round of K episodes (K simulations, in worker processes when pipelined):
         reset the simulations (Max Pressure warm-up inside, nothing stored)
         every control step:
             the learners' side chooses every simulation's actions
@@ -12,9 +12,10 @@ Read top to bottom:
 The side is the algorithm's part (:class:`~sb3_tsc.runner.lockstep.Lockstep` for DQN,
 :class:`~sb3_tsc.runner.policy_gradient.PolicyGradient` for PPO): ``choose(observations)``,
 ``observe(obs, actions, steps)``, ``exploration_rate`` (a callable, or None without epsilon),
-``pipelined`` and ``end_episodes(sims, steps, episodes_done, wall_s, echo)``. With K worker
-processes and a pipelined side, as soon as the workers return a step the next actions are chosen
-and sent, and the side stores and learns from the step while the workers simulate the next one.
+``pipelined`` and ``end_episodes(sims, steps, episodes_done, wall_s, echo)``. With a pipelined
+side (and ``TrainConfig.pipelined``), the simulations run in worker processes (one or K): as soon
+as they return a step the next actions are chosen and sent, and the side stores and learns from
+the step while the workers simulate the next one.
 """
 
 from __future__ import annotations
@@ -39,9 +40,9 @@ SideMaker = Callable[[TrainingRun, dict[str, Any], RunLogger, int, list[str]], A
 """(run, learners, logger, control steps done, agents) -> the learners' side of the loop."""
 
 
-def open_simulations(config: TrainConfig, run_dir: Path, scenario: Any, factory: EnvFactory):
-    """One simulation in this process (K = 1) or K worker processes."""
-    if config.sim_workers == 1:
+def open_simulations(config: TrainConfig, run_dir: Path, scenario: Any, factory: EnvFactory, overlap: bool):
+    """K worker processes, or with K = 1 and no ``overlap`` one simulation in this process."""
+    if config.sim_workers == 1 and not overlap:
         return InProcessSimulation(config, run_dir, scenario, factory)
     return WorkerSimulations(config, run_dir, config.sim_workers, scenario, factory)
 
@@ -86,9 +87,9 @@ def close_round(
             print(episode_line(summary, loop.config, saved), flush=True)
 
 
-def run_round(sims: Any, side: Any, episodes: list[int], bar: EpisodeBar) -> list[SimStep]:
-    """Simulate episodes ``episodes`` (one per simulation) to their end; return the last steps."""
-    pipelined = sims.overlaps and side.pipelined
+def run_round(sims: Any, side: Any, episodes: list[int], bar: EpisodeBar, pipelined: bool) -> list[SimStep]:
+    """Simulate episodes ``episodes`` (one per simulation) to their end; return the last steps
+    (``pipelined``: choose the next actions before the side observes a step)."""
     obs = sims.reset(episodes)
     actions = side.choose(obs)
     sims.step_async(actions)
@@ -116,7 +117,8 @@ def train_rounds(run: TrainingRun, build: Builder, make_side: SideMaker) -> list
     k_sims = config.sim_workers
     if run.first_episode % k_sims:
         raise ConfigError(f"the checkpoint is at episode {run.first_episode}, not a multiple of sim_workers={k_sims}")
-    sims = open_simulations(config, run.run_dir, run.scenario, run.factory)
+    pipelined = config.pipelined and getattr(make_side, "pipelined", False)
+    sims = open_simulations(config, run.run_dir, run.scenario, run.factory, overlap=pipelined)
     summaries: list[dict[str, Any]] = []
     logger = None
     try:
@@ -127,7 +129,7 @@ def train_rounds(run: TrainingRun, build: Builder, make_side: SideMaker) -> list
         for first in range(run.first_episode, config.episodes, k_sims):
             started = time.perf_counter()
             with EpisodeBar(run.progress, config, first, workers=k_sims) as bar:
-                steps = run_round(sims, side, list(range(first, first + k_sims)), bar)
+                steps = run_round(sims, side, list(range(first, first + k_sims)), bar, pipelined and sims.overlaps)
             summaries += side.end_episodes(sims, steps, first + k_sims, time.perf_counter() - started, run.echo)
     finally:
         if logger is not None:
