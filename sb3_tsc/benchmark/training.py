@@ -3,10 +3,14 @@
 For the thesis grid (the tuned configuration, S2R2L, 16 learners on the train demand) and for each
 benchmark map under its protocol (``resco-dqn.toml``), a short training runs in its own process
 and the wall time of its last episode (a learning one: the first may still be filling the replay
-buffers) is set beside SUMO alone on that episode: the same network, demand, SUMO seed, outputs and
-control-step calls, with the network's own programs and nothing read. The thesis grid is measured
-twice: as configured (pipelined, batched updates) and as runs trained before these were the
-defaults (in one process, learners one after another), so the gain is one ratio of one run.
+buffers) is set beside SUMO alone on that episode. SUMO alone is bare SUMO replaying the steps and
+signal changes the same training made in one process (``pipelined = false``, recorded): the same
+network, demand, seed, signals and outputs, nothing read; so it is the floor of any controller
+that produced that traffic, and SUMO's traffic under the learners (often slower to simulate than
+under the network's own programs) is what it measures. The replay is also run reading the env's
+one vehicle subscription each step: the floor of an env that reads every vehicle. The thesis grid
+is also trained as runs trained before pipelining and batched updates were the defaults (in one
+process, learners one after another).
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.benchmark.settings import CONFIGS
-from sb3_tsc.benchmark.timing import in_child
+from sb3_tsc.benchmark.timing import in_child, time_sumo_steps
 
 TRAINING_LIMIT = 1.4  # a tuned thesis-grid training's wall time over SUMO alone, at most
 SEQUENTIAL = {"pipelined": False, "learner": {"batched_updates": False}}  # how runs trained before
@@ -47,8 +51,10 @@ def map_training(name: str, episodes: int, seed: int):
     return replace(config, scenario=scenario)
 
 
-def time_training(config_dict: dict[str, Any], work: str) -> dict[str, float]:
-    """Child process: train ``config_dict``; the wall time of its last episode and of the whole run."""
+def time_training(config_dict: dict[str, Any], work: str, record: bool = False) -> dict[str, Any]:
+    """Child process: train ``config_dict``; the wall time of its last episode and of the whole
+    run, and with ``record`` (a simulation in this process) the last simulation's steps and signal
+    changes, for a replay."""
     import csv
 
     import torch
@@ -57,70 +63,58 @@ def time_training(config_dict: dict[str, Any], work: str) -> dict[str, float]:
     from sb3_tsc.runner import TrainConfig, train
 
     config = TrainConfig.from_dict(config_dict)
+    timers = time_sumo_steps(record=True) if record else []
     folder = Path(work) / "training"
     t0 = time.perf_counter()
     train(config, folder, progress=False, echo=False)
     total_s = time.perf_counter() - t0
     with (folder / "episodes.csv").open() as f:
         last = list(csv.DictReader(f))[-1]
-    return {"episode_wall_s": float(last["wall_s"]), "run_wall_s": total_s}
+    result: dict[str, Any] = {"episode_wall_s": float(last["wall_s"]), "run_wall_s": total_s}
+    if timers:
+        result["replay"] = (timers[-1].ops, timers[-1].command_args)
+        result["step_s"] = timers[-1].step_s
+    return result
 
 
-def time_sumo_alone(config_dict: dict[str, Any], episode: int, work: str) -> float:
-    """Child process: training episode ``episode`` of ``config_dict`` in SUMO alone (wall s,
-    loading the network and routes left out)."""
-    from sb3_tsc.env.simulation import Simulation
-    from sb3_tsc.runner import TrainConfig, make_env
-    from sb3_tsc.runner.monitor import episode_seed
+def measure(config: Any, work: Path) -> dict[str, Any]:
+    """The training as configured, the same in one process (its last episode recorded), and bare
+    SUMO replaying that episode's steps and signal changes with and without the env's vehicle
+    subscription; each in a fresh process."""
+    from sb3_tsc.benchmark.modes import replay_in_child
 
-    config = TrainConfig.from_dict(config_dict)
-    env = make_env(config.training_scenario(), config.env, work_dir=Path(work) / "sumo-alone", tripinfo=True)
-    sim = Simulation("libsumo")
-    api = sim.start(env.sumo_command_args(episode_seed(config.seed, episode)))
-    for light, spec in env.lights.items():  # SUMO starts on the env's program, loaded last
-        api.trafficlight.setProgram(light, spec.program_id)
-    t0 = time.perf_counter()
-    t, step_s = 0.0, config.env.timing.control_step_s
-    begin = api.simulation.getTime()
-    while t + 1e-9 < config.env.episode_s:
-        t += step_s
-        api.simulationStep(begin + t)
-    wall = time.perf_counter() - t0
-    sim.close()
-    return wall
+    configured = in_child(time_training, config.to_dict(), str(work / "configured"))
+    in_process = in_child(time_training, config.with_overrides(pipelined=False).to_dict(), str(work / "in-process"), True)
+    bare = in_child(replay_in_child, *in_process["replay"])
+    subscribed = in_child(replay_in_child, *in_process["replay"], True)
+    return {
+        "configured_s": configured["episode_wall_s"], "in_process_s": in_process["episode_wall_s"], "sumo_step_s": in_process["step_s"],
+        "replay_s": bare["wall_s"], "subscribed_s": subscribed["wall_s"], "simulated_s": config.env.episode_s,
+    }  # fmt: skip
 
 
-def measure(label: str, config: Any, work: Path) -> dict[str, float]:
-    """One training and SUMO alone on its last episode, each in a fresh process."""
-    trained = in_child(time_training, config.to_dict(), str(work / label))
-    alone = in_child(time_sumo_alone, config.to_dict(), config.episodes - 1, str(work / label))
-    return {**trained, "sumo_s": alone, "simulated_s": config.env.episode_s}
-
-
-def row(label: str, r: dict[str, float], target: str = "") -> str:
-    ratio = r["episode_wall_s"] / r["sumo_s"]
-    per_1000 = 1000 * r["episode_wall_s"] / r["simulated_s"]
-    alone_1000 = 1000 * r["sumo_s"] / r["simulated_s"]
-    return f"{label:<44}{r['simulated_s']:>9.0f}{per_1000:>12.2f}{alone_1000:>12.2f}{ratio:>9.2f}  {target}"
+def row(label: str, wall_s: float, r: dict[str, float], target: str = "") -> str:
+    return f"{label:<50}{r['simulated_s']:>9.0f}{1000 * wall_s / r['simulated_s']:>12.2f}{wall_s / r['replay_s']:>10.2f}  {target}"
 
 
 def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str], seed: int) -> None:
-    """Print the training section: the thesis grid (as configured and sequential) and each map."""
+    """Print the training section: the thesis grid (as configured, in one process, sequential) and each map."""
     import os
 
-    print(f"\n== training ({os.cpu_count()} cores): the last training episode's wall time beside SUMO alone on that episode")
-    print("   SUMO alone: the same network, demand, SUMO seed and outputs, stepped every control step, its own programs.")
-    print(f"{'training':<44}{'episode s':>9}{'wall/1000 s':>12}{'SUMO/1000 s':>12}{'x SUMO':>9}  target")
+    print(f"\n== training ({os.cpu_count()} cores): the last training episode's wall time beside bare SUMO replaying it")
+    print("   replay: SUMO alone on that episode of the training run in one process: its steps and signal changes, its")
+    print("   outputs, nothing read (the floor); + subscription: the same, reading the env's vehicle subscription each step.")
+    print(f"{'training':<50}{'episode s':>9}{'wall/1000 s':>12}{'x replay':>10}  target")
     with tempfile.TemporaryDirectory() as work:
-        results = {}
-        for label, sequential in (("thesis grid, tuned S2R2L, 16 learners", False), ("  the same, sequential (runs before)", True)):
-            results[label] = measure(label.strip().replace(" ", "-").replace(",", ""), thesis_training(thesis_seconds, thesis_episodes, seed, sequential), Path(work))
-        for label, r in results.items():
-            ratio = r["episode_wall_s"] / r["sumo_s"]
-            target = "" if label.startswith(" ") else f"<= {TRAINING_LIMIT:g}x {'met' if ratio <= TRAINING_LIMIT else 'MISSED'}"
-            print(row(label, r, target), flush=True)
-        first, second = results.values()
-        print(f"   as configured: {second['episode_wall_s'] / first['episode_wall_s']:.2f}x faster than sequential per episode")
+        thesis = measure(thesis_training(thesis_seconds, thesis_episodes, seed), Path(work) / "thesis")
+        sequential = in_child(time_training, thesis_training(thesis_seconds, thesis_episodes, seed, sequential=True).to_dict(), str(Path(work) / "sequential"))
+        ratio = thesis["configured_s"] / thesis["replay_s"]
+        print(row("thesis grid, tuned S2R2L, 16 learners", thesis["configured_s"], thesis, f"<= {TRAINING_LIMIT:g}x {'met' if ratio <= TRAINING_LIMIT else 'MISSED'}"))
+        print(row("  in one process (pipelined = false)", thesis["in_process_s"], thesis))
+        print(row("  sequential: one process, one learner at a time", sequential["episode_wall_s"], thesis))
+        print(row("  replay + subscription (the floor of this env)", thesis["subscribed_s"], thesis))
+        print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis), flush=True)
         for name in maps:
-            r = measure(name, map_training(name, 2, seed), Path(work))
-            print(row(f"{name}, resco-dqn, its protocol", r), flush=True)
+            r = measure(map_training(name, 2, seed), Path(work) / name)
+            extra = f"(in one process {r['in_process_s'] / r['replay_s']:.2f}x, floor {r['subscribed_s'] / r['replay_s']:.2f}x)"
+            print(row(f"{name}, resco-dqn, its protocol", r["configured_s"], r, extra), flush=True)
