@@ -228,14 +228,14 @@ class FailsInSecondEpisode(FakeSignalEnv):
 def test_the_main_job_continues_its_own_training(tmp_path):
     FailsInSecondEpisode.resets = 0
     run = tmp_path / "main" / "train"
-    with pytest.raises(Killed):
-        train(config(), run, progress=False, echo=False, factory=EnvFactory(env_class=FailsInSecondEpisode, warmup_controller=None))
+    with pytest.raises(Killed):  # in this process: the fake's count of resets is this process's
+        train(config(pipelined=False), run, progress=False, echo=False, factory=EnvFactory(env_class=FailsInSecondEpisode, warmup_controller=None))
     assert latest_checkpoint(run).name == "episode-0001"
     with pytest.raises(OutputError, match="holds a training of other settings"):
-        train_or_continue(config(seed=2), run, progress=False, factory=FAKE)
-    summaries = train_or_continue(config(), run, progress=False, factory=FAKE)
+        train_or_continue(config(seed=2, pipelined=False), run, progress=False, factory=FAKE)
+    summaries = train_or_continue(config(pipelined=False), run, progress=False, factory=FAKE)
     assert [s["episode"] for s in summaries] == [1] and latest_checkpoint(run).name == "episode-0002"
-    assert train_or_continue(config(), run, progress=False, factory=FAKE) == []  # finished: the job goes on to its evaluations
+    assert train_or_continue(config(pipelined=False), run, progress=False, factory=FAKE) == []  # finished: the job goes on to its evaluations
 
 
 def copied_checkpoint(training: Path, tmp_path: Path) -> tuple[Path, Path]:

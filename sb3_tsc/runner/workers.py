@@ -12,12 +12,13 @@ SUMO's step. :class:`WorkerSimulations` has the interface of
 from __future__ import annotations
 
 import multiprocessing as mp
+import pickle
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sb3_tsc.errors import WorkerError
+from sb3_tsc.errors import ConfigError, WorkerError
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.envs import EnvFactory
 from sb3_tsc.runner.simulations import SimStep, stack_reset, stack_step
@@ -40,10 +41,12 @@ def serve(conn, config_dict: dict[str, Any], work_dir: str, scenario: Any, facto
     except (EOFError, KeyboardInterrupt):
         pass  # the learners' process has gone; just stop
     except Exception as exc:  # reported to the learners' process, which raises it
+        # a bad setting or input is raised there as itself, with its own one-line message
+        payload = exc if isinstance(exc, ConfigError) else f"{type(exc).__name__}: {exc}"
         try:
+            conn.send(("error", payload))
+        except (OSError, pickle.PicklingError, TypeError, AttributeError):
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
-        except OSError:
-            pass
     finally:
         if stack is not None:
             stack.close()
@@ -101,6 +104,8 @@ class WorkerSimulations:
                 "the run's last complete episode is kept: continue with train --resume"
             ) from None
         if status == "error":
+            if isinstance(payload, ConfigError):
+                raise payload
             raise WorkerError(f"simulation worker {k} failed: {payload}; the run's last complete episode is kept: fix the cause, then train --resume")
         return payload
 
