@@ -81,7 +81,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
     print(f"{'network':<38}{'mode':<34}{'sim s/wall s':>12}{'in SUMO step':>14}{'Python/dec.':>12}{'x replay':>9}{'read floor':>15}{'peak RSS':>10}  target")
     with tempfile.TemporaryDirectory() as work:
         for name, network in networks.items():
-            folder = Path(work) / name.split()[0]
+            folder = Path(work) / "".join(c if c.isalnum() else "-" for c in name)  # one folder per network
             random_wall = None
             for row, (mode, label, target) in enumerate(m for m in MODES if peer or m[0] != "sumo-rl"):
                 r = in_child(measure_mode, mode, network, seconds, seed, str(folder))
