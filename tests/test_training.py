@@ -164,7 +164,8 @@ def test_training_gives_the_pinned_rows_and_weights(tmp_path, quick_config):
     legacy_text = text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"')
     legacy_text = legacy_text.replace('train_demand = "train"', 'train_demand = "train-literal"')
     legacy_text = legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"\nbatched_updates = false')
-    legacy.write_text("pipelined = false\n" + legacy_text)  # one after another, in this process, as then
+    assert "pipelined = false" in legacy_text  # in this process, acting after learning, as then
+    legacy.write_text(legacy_text)
     run = tmp_path / "run"
     proc = cli("train", "--config", str(legacy), "--scheme", "s2r2l", "--episodes", "2", "--seconds", "700", "--out", str(run), "--no-progress")
     assert proc.returncode == 0, proc.stderr
