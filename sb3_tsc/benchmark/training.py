@@ -6,11 +6,10 @@ and the wall time of its last episode (a learning one: the first may still be fi
 buffers) is set beside SUMO alone on that episode. SUMO alone is bare SUMO replaying the steps and
 signal changes the same training made in one process (``pipelined = false``, recorded): the same
 network, demand, seed, signals and outputs, nothing read; so it is the floor of any controller
-that produced that traffic, and SUMO's traffic under the learners (often slower to simulate than
-under the network's own programs) is what it measures. The replay is also run reading the env's
-one vehicle subscription each step: the floor of an env that reads every vehicle. The thesis grid
-is also trained as runs trained before pipelining and batched updates were the defaults (in one
-process, learners one after another).
+that produced that traffic (the network's own programs would make other traffic). The replay is
+also run reading the env's one vehicle subscription each step: the floor of an env that reads
+every vehicle. The thesis grid is also trained as runs trained before pipelining and batched
+updates were the defaults (in one process, learners one after another).
 """
 
 from __future__ import annotations
