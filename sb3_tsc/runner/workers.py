@@ -44,9 +44,12 @@ def serve(conn, config_dict: dict[str, Any], work_dir: str, scenario: Any, facto
         # a bad setting or input is raised there as itself, with its own one-line message
         payload = exc if isinstance(exc, ConfigError) else f"{type(exc).__name__}: {exc}"
         try:
-            conn.send(("error", payload))
-        except (OSError, pickle.PicklingError, TypeError, AttributeError):
-            conn.send(("error", f"{type(exc).__name__}: {exc}"))
+            try:
+                conn.send(("error", payload))
+            except (pickle.PicklingError, TypeError, AttributeError):  # an error that does not pickle: its text
+                conn.send(("error", f"{type(exc).__name__}: {exc}"))
+        except OSError:
+            pass  # the learners' process has gone
     finally:
         if stack is not None:
             stack.close()
