@@ -38,6 +38,21 @@ def local_results(tmp_path_factory):
     return root
 
 
+def test_a_finished_run_records_the_code_that_made_it(local_results):
+    import subprocess
+
+    import sb3_tsc
+
+    code = json.loads((local_results / "sweep/max-pressure/run.json").read_text())["code"]
+    assert code["sb3_tsc"] == sb3_tsc.__version__
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if head.returncode != 0:
+        assert code["commit"] is None and code["modified"] is None  # not a git checkout
+    else:
+        assert code["commit"] == head.stdout.strip()
+        assert isinstance(code["modified"], bool)
+
+
 def test_ray_runs_the_sweep_like_local_processes(local_results, tmp_path):
     import ray  # the [ray] extra, which the test command installs
 

@@ -16,7 +16,7 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce import load_plan, plan_runs
 from sb3_tsc.reproduce.resco_plan import RescoPlan
-from sb3_tsc.reproduce.resco_report import headline, published, report_resco, targets
+from sb3_tsc.reproduce.resco_report import SEARCH_ROOT, headline, published, report_resco, targets
 from sb3_tsc.reproduce.run_configs import run_config
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig
 from sb3_tsc.scenario.benchmark_maps import MAX_GREEN_S
@@ -127,9 +127,9 @@ def fake_runs(root: Path) -> None:
             write(root / f"resco/grid4x4/controllers/{controller}/seed{k}", summary_json=summary(d, t, w), config_json={"env": env})
     tests = {"test-best": {0: [27, 29, 31], 1: [31, 33, 35]}, "test-final": {0: [40] * 3, 1: [40] * 3}}
     curves = {0: ["", "50", "20", "40"], 1: ["", "60", "", "44"]}  # episode 2 validated by one seed only: not on the averaged curve
-    for s, wall in ((0, 600.0), (1, 1200.0)):
-        rows = "\n".join(f"{e},{v}" for e, v in enumerate(curves[s]))
-        write(root / f"resco/grid4x4/resco-dqn/seed{s}/train", episodes_csv=f"episode,val_trip_delay_s\n{rows}\n", run_json={"status": "finished", "wall_s": wall})
+    for s, wall in ((0, 600.0), (1, 1200.0)):  # the episodes' walls; run.json's (a resumed training's last part) is not counted
+        rows = "\n".join(f"{e},{v},{wall / 4}" for e, v in enumerate(curves[s]))
+        write(root / f"resco/grid4x4/resco-dqn/seed{s}/train", episodes_csv=f"episode,val_trip_delay_s,wall_s\n{rows}\n", run_json={"status": "finished", "wall_s": 1.0})
         for test, delays in tests.items():
             for k, d in zip((9001, 9002, 9003), delays[s]):
                 saved = {"env": env, "train": {"learners": "independent"}, "trained_episodes": 4 if test == "test-final" else 2 + 2 * s}
@@ -164,10 +164,18 @@ def test_the_report_by_hand(tmp_path, small):
     assert "max-pressure-lane 54.0 s vs RESCO MaxPressure 52.55 s: +2.8 % (at or below: missed), vs RESCO Greedy 34.32 s: +57.3 % (within 10 %: missed)" in said
     assert "A search map" not in text  # the committed search maps are cologne3 and ingolstadt7
     # grid4x4 only has learners; 31 <= 32.95 (IDQN) and 31 < 32 (max-wave)
-    assert "learners tested on 1 of 1 maps; the headline learner (`best/` of the first configuration tested) at or below RESCO's best published learner on 1 of the 1 of them with published numbers, and below our best rule-based controller on 1 of 1." in text
+    assert "- resco-dqn: tested on 1 of 1 maps; at or below RESCO's best published learner on 1 of the 1 of them with published numbers, and below our best rule-based controller on 1 of 1." in text
     searched = replace(plan, resco_search=replace(plan.resco_search, maps=("grid4x4", "cologne3")))
     report_resco(tmp_path, searched.scale("reduced"), searched)
     assert "## grid4x4\n\nA search map: the learner configuration was chosen on its validation episodes" in (tmp_path / "resco" / "README.md").read_text()
+    # the search's choice is named; a configuration with no test runs says so
+    (tmp_path / SEARCH_ROOT).mkdir(parents=True)
+    (tmp_path / SEARCH_ROOT / "chosen.json").write_text(json.dumps({"candidate": "resco-dqn"}))
+    both = replace(plan, resco=replace(plan.resco, configs=("other", "resco-dqn")))
+    report_resco(tmp_path, both.scale("reduced"), both)
+    text = (tmp_path / "resco" / "README.md").read_text()
+    assert "- resco-dqn (the search's choice): tested on 1 of 1 maps;" in text and "- other: tested on 0 of 1 maps." in text
+    assert text.index("- resco-dqn (the search's choice)") < text.index("- other:")
 
 
 def test_the_published_numbers():

@@ -10,11 +10,13 @@ reported, the runs that need it are skipped, and all others go on.
 from __future__ import annotations
 
 import json
+import subprocess
 import time
 import traceback
 from pathlib import Path
 from typing import Any
 
+from sb3_tsc import __version__
 from sb3_tsc.metrics import write_json
 from sb3_tsc.reproduce.backends import absolute_root, make_backend
 from sb3_tsc.reproduce.run_configs import run_config, run_scenario
@@ -25,7 +27,7 @@ from sb3_tsc.runner import TrainConfig, evaluate, train
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_runner_state
 from sb3_tsc.scenario.generated import generate_network, random_trips
 
-__all__ = ["FINISHED", "Schedule", "check_folders", "check_settings", "execute", "execute_run", "run_config", "run_scenario", "run_status"]
+__all__ = ["FINISHED", "Schedule", "check_folders", "check_settings", "execute", "code_version", "execute_run", "run_config", "run_scenario", "run_status"]
 
 FINISHED = "finished"
 
@@ -47,6 +49,25 @@ def run_status(root: Path, run: RunSpec, configs_dir: Path | None = None) -> str
     if run.params.get("record_activations") and not (marker.parent / "activations.npz").is_file():
         return None  # the activations are not kept in the repository either: evaluated again
     return data.get("status")
+
+
+def code_version() -> dict[str, Any]:
+    """The code a run is made by: the package version and, in a git checkout, its commit and
+    whether the package or the configurations differ from it (``commit`` None elsewhere)."""
+    source = Path(__file__).resolve().parents[2]
+    found: dict[str, Any] = {"sb3_tsc": __version__, "commit": None, "modified": None}
+    try:
+        head = subprocess.run(["git", "-C", str(source), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return found
+        changed = subprocess.run(
+            ["git", "-C", str(source), "status", "--porcelain", "--", "sb3_tsc", "wrappers", "experiments"], capture_output=True, text=True, timeout=10
+        )
+    except (OSError, subprocess.SubprocessError):
+        return found
+    found["commit"] = head.stdout.strip()
+    found["modified"] = bool(changed.stdout.strip()) if changed.returncode == 0 else None
+    return found
 
 
 def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
@@ -74,7 +95,7 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
         else:
             evaluate(config, out, progress=False, overwrite=True)
     wall = time.perf_counter() - started
-    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": run.params, "wall_s": wall})
+    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": run.params, "wall_s": wall, "code": code_version()})
     return wall
 
 

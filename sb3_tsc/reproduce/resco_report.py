@@ -92,6 +92,14 @@ def validation_curve(root: Path, m: str, config: str, seeds: tuple[int, ...]) ->
     return float(mean[best]), int(curves[0]["episode"][best]) + 1, len(curves)  # the column counts episodes from 0
 
 
+def episodes_wall_s(root: Path, m: str, config: str, seed: int) -> float | None:
+    """The summed ``wall_s`` of a training's episodes (episodes.csv): its simulation and learning
+    over every part of a resumed training, validation and checkpoints excluded; None if unknown."""
+    rows = read_episodes_csv(root / train_key(m, config, seed) / "episodes.csv")
+    walls = np.asarray(rows.get("wall_s", []) if rows else [], dtype=float)
+    return float(walls.sum()) if walls.size and np.isfinite(walls).all() else None
+
+
 def learner_label(train: dict[str, Any]) -> str:
     """RESCO's name for a training's learners (IDQN, IPPO), read from its saved configuration."""
     if train.get("learners") != "independent":
@@ -104,7 +112,7 @@ def learner_rows(root: Path, m: str, sec: Any, refs: dict[str, float | None]) ->
     rows = []
     for config in sec.configs:
         trained = [s for s in sec.train_seeds if _json(root / train_key(m, config, s) / "run.json").get("status") == "finished"]
-        walls = [_json(root / train_key(m, config, s) / "run.json").get("wall_s") for s in trained]
+        walls = [episodes_wall_s(root, m, config, s) for s in trained]
         statistic, at, averaged = validation_curve(root, m, config, tuple(trained))
         for test in TESTS:
             per_seed: list[float] = []
@@ -213,10 +221,13 @@ def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: 
             f"Episodes of {env['episode_s']:g} s, control step {timing['control_step_s']:g} s, yellow {timing['yellow_s']:g} s, "
             f"maximum green {timing['max_green_s']:g} s (the runs' config.json)."
         )
-    walls = [_json(root / train_key(m, c, s) / "run.json").get("wall_s") for c in sec.configs for s in sec.train_seeds]
-    walls = [w for w in walls if w is not None]
+    finished = [(c, s) for c in sec.configs for s in sec.train_seeds if _json(root / train_key(m, c, s) / "run.json").get("status") == "finished"]
+    walls = [w for w in (episodes_wall_s(root, m, c, s) for c, s in finished) if w is not None]
     if walls:
-        lines.append(f"Training wall time on this map: {sum(walls) / 60:.1f} min for {len(walls)} training(s) (run.json wall_s; a resumed training counts its last part only).")
+        lines.append(
+            f"Training wall time on this map: {sum(walls) / 60:.1f} min for {len(walls)} training(s) (the episodes' wall_s in episodes.csv: "
+            "simulation and learning over every part of a resumed training, validation and checkpoints excluded)."
+        )
     dropping = sum(r["dropped"] > 0 for r in rows)
     lines.append("No vehicle dropped in any run, so the trip delay is RESCO's." if not dropping else f"WARNING: {dropping} row(s) dropped vehicles: their trip delay is not RESCO's.")
     shown = ", ".join(f"{k} {'-' if v is None else f'{v:g}'}" for k, v in refs.items()) if refs else "not measured from RESCO's result files"
@@ -224,25 +235,32 @@ def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: 
     return lines
 
 
-def overview(by_map: dict[str, list[dict[str, Any]]], refs: dict[str, dict[str, float | None]]) -> str:
-    """The learner targets over all maps in one line: on how many maps the headline learner reaches
-    RESCO's best published learner, and beats our best rule-based controller."""
-    reached, published_maps, beaten, trained = 0, 0, 0, 0
-    for m, rows in by_map.items():
-        row = headline(rows)
-        rules = [r["trip_delay_s"] for r in rows if r["kind"] == "controller" and math.isfinite(r["trip_delay_s"])]
-        if row is None:
-            continue
-        trained += 1
-        beaten += bool(rules) and row["trip_delay_s"] < min(rules)
-        theirs = [refs.get(m, {}).get(n) for n in LEARNERS if refs.get(m, {}).get(n) is not None]
-        if theirs:
-            published_maps += 1
-            reached += row["trip_delay_s"] <= min(theirs)
-    return (
-        f"**Overview**: learners tested on {trained} of {len(by_map)} maps; the headline learner (`best/` of the first configuration tested) at or below RESCO's best published learner on "
-        f"{reached} of the {published_maps} of them with published numbers, and below our best rule-based controller on {beaten} of {trained}."
-    )
+def overview(by_map: dict[str, list[dict[str, Any]]], refs: dict[str, dict[str, float | None]], configs: tuple[str, ...], chosen: str | None = None) -> list[str]:
+    """The learner targets over all maps, one line per configuration (its ``best/`` learners): on
+    how many maps they reach RESCO's best published learner and beat our best rule-based controller."""
+    lines = ["**Overview** (per configuration, its `best/` learners, greedy, on the test seeds):", ""]
+    for config in configs:
+        reached, published_maps, beaten, trained = 0, 0, 0, 0
+        for m, rows in by_map.items():
+            row = next((r for r in rows if r["kind"] == "learner" and r["controller"] == f"{config} (best)" and math.isfinite(r["trip_delay_s"])), None)
+            if row is None:
+                continue
+            trained += 1
+            rules = [r["trip_delay_s"] for r in rows if r["kind"] == "controller" and math.isfinite(r["trip_delay_s"])]
+            beaten += bool(rules) and row["trip_delay_s"] < min(rules)
+            theirs = [refs.get(m, {}).get(n) for n in LEARNERS if refs.get(m, {}).get(n) is not None]
+            if theirs:
+                published_maps += 1
+                reached += row["trip_delay_s"] <= min(theirs)
+        role = " (the search's choice)" if config == chosen else ""
+        said = f"- {config}{role}: tested on {trained} of {len(by_map)} maps"
+        if trained:
+            said += (
+                f"; at or below RESCO's best published learner on {reached} of the {published_maps} of them with published numbers, "
+                f"and below our best rule-based controller on {beaten} of {trained}"
+            )
+        lines.append(said + ".")
+    return lines
 
 
 def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
@@ -277,7 +295,7 @@ def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         "(experiments/reference/resco_published.csv; `-`: not given); RESCO's column is our nearest counterpart.",
         "",
     ]
-    lines += [overview(by_map, refs), ""]
+    lines += [*overview(by_map, refs, sec.configs, chosen), "", "Each map's targets judge one learner row: the `best/` learners of the search's choice where it has been tested there, else of the next configuration.", ""]
     for m, rows in by_map.items():
         lines += map_section(root, m, sec, rows, refs.get(m, {}), plan.resco_search.maps if plan.resco_search is not None else ())
     out = root / ROOT
