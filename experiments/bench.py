@@ -2,7 +2,7 @@
 
     python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
 
-One invocation prints six sections (each measurement in its own fresh process, so its peak
+One invocation prints seven sections (each measurement in its own fresh process, so its peak
 memory is its own):
 
 modes     On four networks whose inputs are made at benchmark time (the thesis grid on its test
@@ -35,7 +35,12 @@ training  A tuned S2R2L training on the thesis grid (16 learners, 20000 s episod
           ``resco-dqn`` on each benchmark map under its protocol (fetched at first use): wall time
           of the last training episode per 1000 simulated s, over SUMO alone on that episode
           (target for the thesis grid: at most 1.4x); the thesis grid also as runs trained before
-          pipelining and batched updates were the defaults, for the gain.
+          pipelining and batched updates were the defaults, for the gain; SUMO's step and the
+          env's whole step inside the one-process run (the floor of a pipelined training).
+zones     On the thesis grid and the same maps, with random actions: one context subscription per
+          junction around the detection zones against the env's one subscription of every
+          vehicle, both read at every step of one episode: vehicles read, milliseconds per
+          reading, and whether every zone reading is equal.
 
 Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
 one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.

@@ -14,6 +14,7 @@ from sb3_tsc.benchmark.parallel import section_cluster, section_parallel
 from sb3_tsc.benchmark.peer import peer_package
 from sb3_tsc.benchmark.scaling import section_scaling
 from sb3_tsc.benchmark.training import section_training
+from sb3_tsc.benchmark.zones import section_zones
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,5 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         section_cluster(args.sweep_runs, args.sweep_seconds)
     if "training" not in args.skip:
         section_training(args.training_seconds, args.training_episodes, args.training_maps, args.seed)
+    if "zones" not in args.skip:
+        section_zones(args.training_maps, args.zones_seconds, args.seed)
     print(f"\nbenchmark wall time {time.perf_counter() - started:.0f} s")
     return 0

@@ -12,7 +12,7 @@ from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS
 
 DESCRIPTION = "Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy."
-SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster", "training")
+SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster", "training", "zones")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -134,6 +134,7 @@ def make_parser() -> argparse.ArgumentParser:
         choices=list(RESCO_MAPS),
         default=list(RESCO_MAPS),
         metavar="MAP",
-        help="benchmark maps of the training section, fetched at first use (default: all 8; none: the thesis grid only)",
+        help="benchmark maps of the training and zones sections, fetched at first use (default: all 8; none: the thesis grid only)",
     )
+    p.add_argument("--zones-seconds", type=episode_seconds(1800), default=1800.0, help="episode length of the zones section (default 1800)")
     return p

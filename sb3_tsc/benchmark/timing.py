@@ -75,6 +75,31 @@ def time_sumo_steps(record: bool = False) -> list[TimedApi]:
     return timers
 
 
+def time_env_steps() -> list[float]:
+    """From now on, every training episode of this process has the wall time of its env stack
+    (SUMO and every wrapper, without the learners: its reset with any warm-up, and its steps)
+    summed: one entry per episode, in order."""
+    from sb3_tsc.runner import simulations
+
+    per_episode: list[float] = []
+    step, reset = simulations.stack_step, simulations.stack_reset
+
+    def timed_reset(stack, episode):
+        t = time.perf_counter()
+        out = reset(stack, episode)
+        per_episode.append(time.perf_counter() - t)
+        return out
+
+    def timed_step(stack, actions):
+        t = time.perf_counter()
+        out = step(stack, actions)
+        per_episode[-1] += time.perf_counter() - t
+        return out
+
+    simulations.stack_step, simulations.stack_reset = timed_step, timed_reset
+    return per_episode
+
+
 def peak_rss_mb() -> float:
     """Peak resident memory of this process so far, MB."""
     import resource

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.benchmark.settings import CONFIGS
-from sb3_tsc.benchmark.timing import in_child, time_sumo_steps
+from sb3_tsc.benchmark.timing import in_child, time_env_steps, time_sumo_steps
 
 TRAINING_LIMIT = 1.4  # a tuned thesis-grid training's wall time over SUMO alone, at most
 SEQUENTIAL = {"pipelined": False, "learner": {"batched_updates": False}}  # how runs trained before
@@ -63,6 +63,7 @@ def time_training(config_dict: dict[str, Any], work: str, record: bool = False) 
 
     config = TrainConfig.from_dict(config_dict)
     timers = time_sumo_steps(record=True) if record else []
+    env_steps = time_env_steps() if record else []
     folder = Path(work) / "training"
     t0 = time.perf_counter()
     train(config, folder, progress=False, echo=False)
@@ -73,6 +74,7 @@ def time_training(config_dict: dict[str, Any], work: str, record: bool = False) 
     if timers:
         result["replay"] = (timers[-1].ops, timers[-1].command_args)
         result["step_s"] = timers[-1].step_s
+        result["env_step_s"] = env_steps[-1]
     return result
 
 
@@ -87,7 +89,7 @@ def measure(config: Any, work: Path) -> dict[str, Any]:
     bare = in_child(replay_in_child, *in_process["replay"])
     subscribed = in_child(replay_in_child, *in_process["replay"], True)
     return {
-        "configured_s": configured["episode_wall_s"], "in_process_s": in_process["episode_wall_s"], "sumo_step_s": in_process["step_s"],
+        "configured_s": configured["episode_wall_s"], "in_process_s": in_process["episode_wall_s"], "sumo_step_s": in_process["step_s"], "env_step_s": in_process["env_step_s"],
         "replay_s": bare["wall_s"], "subscribed_s": subscribed["wall_s"], "simulated_s": config.env.episode_s,
     }  # fmt: skip
 
@@ -112,8 +114,9 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
         print(row("  in one process (pipelined = false)", thesis["in_process_s"], thesis))
         print(row("  sequential: one process, one learner at a time", sequential["episode_wall_s"], thesis))
         print(row("  replay + subscription (the floor of this env)", thesis["subscribed_s"], thesis))
-        print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis), flush=True)
+        print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis))
+        print(row("  the env's step inside it (a pipelined run's floor)", thesis["env_step_s"], thesis), flush=True)
         for name in maps:
             r = measure(map_training(name, 2, seed), Path(work) / name)
-            extra = f"(in one process {r['in_process_s'] / r['replay_s']:.2f}x, floor {r['subscribed_s'] / r['replay_s']:.2f}x)"
+            extra = f"(in one process {r['in_process_s'] / r['replay_s']:.2f}x, env's step {r['env_step_s'] / r['replay_s']:.2f}x, floor {r['subscribed_s'] / r['replay_s']:.2f}x)"
             print(row(f"{name}, resco-dqn, its protocol", r["configured_s"], r, extra), flush=True)

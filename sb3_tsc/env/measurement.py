@@ -64,6 +64,9 @@ class NetworkProbe:
         start) from which its vehicles count.
     """
 
+    VARIABLES = tuple(_VEHICLE_VARS)
+    """The vehicle variables the subscription returns (SUMO's constants)."""
+
     def __init__(self, lanes: list[str], lane_lengths_m: dict[str, float], detection_range_m: float, upstream: dict[str, list[tuple[str, float]]] | None = None) -> None:
         self.lanes = list(lanes)
         self.index = {lane: k for k, lane in enumerate(self.lanes)}

@@ -1,0 +1,43 @@
+"""The training benchmark's timers: SUMO's step, the env's step and the episode, from one run."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from sb3_tsc.benchmark.timing import in_child
+from sb3_tsc.benchmark.training import time_training
+from sb3_tsc.runner.config import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_env_step_lies_between_sumo_step_and_the_episode(tmp_path):
+    config = load_config(ROOT / "experiments" / "configs" / "thesis.toml").with_overrides(
+        episodes=2, seed=3, validation_every=0, env={"episode_s": 400.0}, learner={"learning_starts": 4}
+    )
+    result = in_child(time_training, config.to_dict(), str(tmp_path), True)  # a fresh process: the timers patch it
+    # one episode's timers (the last), not both episodes' sums: each at most that episode's wall time
+    assert 0 < result["step_s"] < result["env_step_s"] < result["episode_wall_s"] < result["run_wall_s"]
+    with (tmp_path / "training" / "episodes.csv").open() as f:
+        walls = [float(r["wall_s"]) for r in csv.DictReader(f)]
+    assert result["episode_wall_s"] == walls[-1] and len(walls) == 2
+    ops, args = result["replay"]
+    assert any(op[0] == "step" for op in ops) and "--seed" in args
+
+
+def test_a_lane_stretch_is_held_by_its_corners():
+    from sb3_tsc.benchmark.zones import zone_points
+
+    shape = [(0.0, 0.0), (10.0, 0.0), (10.0, 10.0)]
+    assert zone_points(shape, 5.0) == [(5.0, 0.0), (10.0, 0.0), (10.0, 10.0)]
+    assert zone_points(shape, 0.0) == shape  # a whole lane
+    assert zone_points(shape, 15.0) == [(10.0, 5.0), (10.0, 10.0)]
+
+
+def test_the_zone_circles_hold_every_zone_vehicle():
+    from sb3_tsc.benchmark.zones import THESIS, measure_zones
+
+    r = in_child(measure_zones, THESIS, 600.0, 2)
+    assert r["steps"] == 120 and r["mismatches"] == 0 and r["junctions"] == 24  # the 16 lights and the 8 exits of the one-way grid
+    assert 0 < r["in_zones"] <= r["in_circles"] <= r["vehicles"]
