@@ -2,7 +2,7 @@
 
     python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
 
-One invocation prints seven sections (each measurement in its own fresh process, so its peak
+One invocation prints eight sections (each measurement in its own fresh process, so its peak
 memory is its own):
 
 modes     On four networks whose inputs are made at benchmark time (the thesis grid on its test
@@ -41,6 +41,9 @@ zones     On the thesis grid and the same maps, with random actions: one context
           junction around the detection zones against the env's one subscription of every
           vehicle, both read at every step of one episode: vehicles read, milliseconds per
           reading, and whether every zone reading is equal.
+race      The tuned S2R2L training on the thesis grid (and ``resco-dqn`` on ``--race-maps``),
+          validating every ``--race-every`` episodes: the training minutes until the first
+          validation trip delay at or below Max Pressure's on the same validation episode.
 
 Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
 one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.

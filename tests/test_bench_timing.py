@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 from sb3_tsc.benchmark.timing import in_child
@@ -41,3 +42,25 @@ def test_the_zone_circles_hold_every_zone_vehicle():
     r = in_child(measure_zones, THESIS, 600.0, 2)
     assert r["steps"] == 120 and r["mismatches"] == 0 and r["junctions"] == 24  # the 16 lights and the 8 exits of the one-way grid
     assert 0 < r["in_zones"] <= r["in_circles"] <= r["vehicles"]
+
+
+def test_the_race_is_won_at_the_first_validation_at_or_below_max_pressure():
+    from sb3_tsc.benchmark.race import first_beat
+
+    result = {"rule_s": 50.0, "validations": [(2, 1.0, 70.0), (4, 2.1, 50.0), (6, 3.0, 40.0)]}
+    assert first_beat(result) == (4, 2.1, 50.0)  # equal counts as beaten
+    assert first_beat({**result, "rule_s": 30.0}) is None
+
+
+def test_a_short_race_records_every_validation_after_its_training_minutes(tmp_path):
+    from sb3_tsc.benchmark.race import race
+
+    config = load_config(ROOT / "experiments" / "configs" / "thesis.toml").with_overrides(episodes=2, seed=3, validation_every=1, env={"episode_s": 400.0})
+    r = in_child(race, config.to_dict(), "max-pressure", str(tmp_path))
+    assert [v[0] for v in r["validations"]] == [1, 2] and r["episodes"] == 2
+    with (tmp_path / "training" / "episodes.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [v[1] for v in r["validations"]] == [float(rows[0]["wall_s"]) / 60, (float(rows[0]["wall_s"]) + float(rows[1]["wall_s"])) / 60]
+    summary = json.loads((tmp_path / "max-pressure" / "summary.json").read_text())
+    saved = json.loads((tmp_path / "max-pressure" / "config.json").read_text())
+    assert r["rule_s"] == summary["trip_delay_s"] and saved["env"]["seed"] == config.validation_seed  # the validation episode

@@ -12,6 +12,7 @@ from sb3_tsc.benchmark.networks import benchmark_networks
 from sb3_tsc.benchmark.options import make_parser
 from sb3_tsc.benchmark.parallel import section_cluster, section_parallel
 from sb3_tsc.benchmark.peer import peer_package
+from sb3_tsc.benchmark.race import section_race
 from sb3_tsc.benchmark.scaling import section_scaling
 from sb3_tsc.benchmark.training import section_training
 from sb3_tsc.benchmark.zones import section_zones
@@ -49,5 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         section_training(args.training_seconds, args.training_episodes, args.training_maps, args.seed)
     if "zones" not in args.skip:
         section_zones(args.training_maps, args.zones_seconds, args.seed)
+    if "race" not in args.skip:
+        section_race(args.race_seconds, args.race_episodes, args.race_every, args.race_maps, args.seed)
     print(f"\nbenchmark wall time {time.perf_counter() - started:.0f} s")
     return 0

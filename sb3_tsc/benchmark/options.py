@@ -12,7 +12,7 @@ from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS
 
 DESCRIPTION = "Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy."
-SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster", "training", "zones")
+SECTIONS = ("modes", "scaling", "memory", "parallel", "cluster", "training", "zones", "race")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -137,4 +137,10 @@ def make_parser() -> argparse.ArgumentParser:
         help="benchmark maps of the training and zones sections, fetched at first use (default: all 8; none: the thesis grid only)",
     )
     p.add_argument("--zones-seconds", type=episode_seconds(1800), default=1800.0, help="episode length of the zones section (default 1800)")
+    p.add_argument("--race-seconds", type=episode_seconds(20000), default=20000.0, help="episode length of the race section's thesis-grid training (default 20000)")
+    p.add_argument("--race-episodes", type=whole_number(1, 100, "1 to 100 episodes"), default=20, help="its episodes at most (default 20)")
+    p.add_argument("--race-every", type=whole_number(1, 100, "1 to 100 episodes"), default=2, help="validate every so many episodes (default 2)")
+    p.add_argument(
+        "--race-maps", nargs="*", choices=list(RESCO_MAPS), default=[], metavar="MAP", help="benchmark maps of the race section (default none: the thesis grid only)"
+    )
     return p
