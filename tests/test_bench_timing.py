@@ -64,3 +64,12 @@ def test_a_short_race_records_every_validation_after_its_training_minutes(tmp_pa
     summary = json.loads((tmp_path / "max-pressure" / "summary.json").read_text())
     saved = json.loads((tmp_path / "max-pressure" / "config.json").read_text())
     assert r["rule_s"] == summary["trip_delay_s"] and saved["env"]["seed"] == config.validation_seed  # the validation episode
+
+
+def test_the_benchmark_maps_total_is_a_hundred_episodes_a_map():
+    from sb3_tsc.benchmark.training import resco_total
+
+    # 8 maps whose last episodes took 60 s together, SUMO alone 27 s: 100 x 60 s = 1.67 h, 100 x 27 s = 0.75 h
+    assert resco_total(8, 60.0, 27.0).endswith("1.7 h; SUMO alone on them 0.8 h (target <= 2 h: met)")
+    assert resco_total(8, 180.0, 36.0).endswith("5.0 h; SUMO alone on them 1.0 h (target <= 2 h: MISSED)")
+    assert resco_total(8, 360.0, 90.0).endswith("10.0 h; SUMO alone on them 2.5 h (target <= 2 h: MISSED; the target is below SUMO alone)")

@@ -24,6 +24,8 @@ from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.benchmark.timing import in_child, time_env_steps, time_sumo_steps
 
 TRAINING_LIMIT = 1.4  # a tuned thesis-grid training's wall time over SUMO alone, at most
+RESCO_EPISODES = 100  # per map, RESCO's training length
+RESCO_LIMIT_H = 2.0  # reproduce resco's trainings (one configuration, one seed, every map), at most
 SEQUENTIAL = {"pipelined": False, "learner": {"batched_updates": False}}  # how runs trained before
 
 
@@ -116,7 +118,22 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
         print(row("  replay + subscription (the floor of this env)", thesis["subscribed_s"], thesis))
         print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis))
         print(row("  the env's step inside it (a pipelined run's floor)", thesis["env_step_s"], thesis), flush=True)
+        episode_s, replay_s = 0.0, 0.0
         for name in maps:
             r = measure(map_training(name, 2, seed), Path(work) / name)
             extra = f"(in one process {r['in_process_s'] / r['replay_s']:.2f}x, env's step {r['env_step_s'] / r['replay_s']:.2f}x, floor {r['subscribed_s'] / r['replay_s']:.2f}x)"
             print(row(f"{name}, resco-dqn, its protocol", r["configured_s"], r, extra), flush=True)
+            episode_s, replay_s = episode_s + r["configured_s"], replay_s + r["replay_s"]
+        if maps:
+            print(resco_total(len(maps), episode_s, replay_s), flush=True)
+
+
+def resco_total(n_maps: int, episode_s: float, replay_s: float) -> str:
+    """The line for ``reproduce resco``'s trainings: 100 episodes per map at the measured rates,
+    one training at a time, beside SUMO alone on the same episodes (its floor)."""
+    hours, floor_h = RESCO_EPISODES * episode_s / 3600, RESCO_EPISODES * replay_s / 3600
+    verdict = "met" if hours <= RESCO_LIMIT_H else ("MISSED; the target is below SUMO alone" if floor_h > RESCO_LIMIT_H else "MISSED")
+    return (
+        f"reproduce resco's trainings ({n_maps} maps x {RESCO_EPISODES} episodes, one at a time, at these rates): {hours:.1f} h; "
+        f"SUMO alone on them {floor_h:.1f} h (target <= {RESCO_LIMIT_H:g} h: {verdict})"
+    )
