@@ -224,7 +224,7 @@ def test_evaluation_of_a_checkpoint_on_the_fake_env(tmp_path):
 def test_factory_layers_and_summary_in_infos(tmp_path):
     stack = FAKE.training(config(reward_scale=0.5, scheme="s2r2l"), tmp_path)
     assert stack.monitor.env is stack.scheme and stack.scheme.unwrapped is stack.base
-    assert stack.top is not stack.monitor  # SuperSuit's reward_lambda_v0 above the monitor
+    assert stack.top.__class__.__name__ == "ScaledRewards" and stack.top.env is stack.monitor  # above the monitor
     assert FAKE.training(config(), tmp_path).top.__class__.__name__ == "EpisodeMonitor"  # scale 1: nothing above it
     obs, _ = stack.top.reset()
     for step in range(STEPS):
@@ -232,6 +232,30 @@ def test_factory_layers_and_summary_in_infos(tmp_path):
         assert all(SUMMARY_KEY in i for i in infos.values()) == (step == STEPS - 1)
     summary = infos["a"][SUMMARY_KEY]
     assert summary["episode"] == 0 and summary["control_steps"] == STEPS
+
+
+def test_scaled_rewards_step_as_supersuits_reward_lambda(tmp_path):
+    """The reward scale steps exactly as SuperSuit's reward_lambda_v0 (through PettingZoo's AEC
+    conversion) does: the same observations, rewards, ends and infos, in the same order."""
+    import supersuit
+
+    from sb3_tsc.runner.envs import scale_rewards
+
+    def episode(wrap):
+        stack = FAKE.training(config(scheme="s2r2l"), tmp_path / wrap.__name__)
+        top = wrap(stack.monitor, 0.37)
+        obs, infos = top.reset()
+        seen = [(list(obs), [o.tobytes() for o in obs.values()], repr(infos))]
+        for step in range(STEPS):
+            obs, rewards, terms, truncs, infos = top.step({a: (step + k) % 2 for k, a in enumerate(AGENTS)})
+            seen.append((list(obs), [o.tobytes() for o in obs.values()], list(rewards.items()), list(terms.items()), list(truncs.items()), repr(infos)))
+        return seen
+
+    def reward_lambda(env, scale):
+        return supersuit.reward_lambda_v0(env, lambda r: r * scale)
+
+    ours, theirs = episode(scale_rewards), episode(reward_lambda)
+    assert ours == theirs and any(r != 0 for _a, r in ours[-1][2])
 
 
 def test_validation_records_curves_keeps_the_best_and_changes_no_training(tmp_path):

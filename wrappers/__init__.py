@@ -7,6 +7,7 @@
 
 The wrappers need only the wrapped env's ``neighbours`` mapping (agent -> ordered neighbour
 list), so they compose with each other, with SuperSuit and with any ParallelEnv that has one.
+:class:`ScaledRewards` multiplies every reward by a constant (the training stack's reward scale).
 
 The folder ``wrappers/`` is installed as the subpackage ``sb3_tsc.wrappers`` (see
 ``pyproject.toml``), so it cannot clash with another top-level package called ``wrappers``.
@@ -18,6 +19,7 @@ from pettingzoo import ParallelEnv
 
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.wrappers.idql import LocalScheme
+from sb3_tsc.wrappers.reward_scale import ScaledRewards
 from sb3_tsc.wrappers.s2r2l import DEFAULT_SELF_WEIGHT, SharedRewards, weighted_reward
 from sb3_tsc.wrappers.s2rl import SharedObservations
 
@@ -45,4 +47,4 @@ def apply_scheme(env: ParallelEnv, scheme: str, self_weight: float = DEFAULT_SEL
     raise ConfigError(f"unknown scheme '{scheme}'; choose one of {', '.join(SCHEMES)}")
 
 
-__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "SharedObservations", "SharedRewards", "weighted_reward"]
+__all__ = ["SCHEMES", "DEFAULT_SELF_WEIGHT", "apply_scheme", "LocalScheme", "ScaledRewards", "SharedObservations", "SharedRewards", "weighted_reward"]

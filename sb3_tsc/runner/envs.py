@@ -9,8 +9,8 @@
   as its ``EnvConfig.sensing`` (:func:`env_config_for`);
 * scheme: IDQL / S2RL / S2R2L observations and rewards (:mod:`sb3_tsc.wrappers`);
 * monitor: :class:`~sb3_tsc.runner.monitor.EpisodeMonitor` (episode seeds, metrics, summary);
-* reward scale: SuperSuit's ``reward_lambda_v0``, above the monitor so that logged reward sums
-  stay unscaled;
+* reward scale: :class:`~sb3_tsc.wrappers.ScaledRewards`, above the monitor so that logged reward
+  sums stay unscaled;
 * the shared-policy mode pads every agent to the largest observation (and may append a one-hot
   agent id) with SuperSuit, and :func:`shared_vec_env` turns the stack into an SB3 VecEnv with
   one sub-env per agent.
@@ -31,26 +31,12 @@ from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.modes import training_mode
 from sb3_tsc.runner.monitor import EpisodeMonitor
 from sb3_tsc.scenario import ScenarioConfig
-from sb3_tsc.wrappers import apply_scheme
-
-
-class RewardScale:
-    """``reward * scale``, as a picklable callable for SuperSuit's ``reward_lambda_v0``."""
-
-    def __init__(self, scale: float) -> None:
-        self.scale = float(scale)
-
-    def __call__(self, reward: float) -> float:
-        return reward * self.scale
+from sb3_tsc.wrappers import ScaledRewards, apply_scheme
 
 
 def scale_rewards(env: ParallelEnv, scale: float) -> ParallelEnv:
     """``env`` with every reward multiplied by ``scale`` (unchanged when ``scale`` is 1)."""
-    if scale == 1.0:
-        return env
-    import supersuit
-
-    return supersuit.reward_lambda_v0(env, RewardScale(scale))
+    return env if scale == 1.0 else ScaledRewards(env, scale)
 
 
 def pad_for_sharing(env: ParallelEnv, agent_id_feature: bool) -> ParallelEnv:
