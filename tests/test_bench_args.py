@@ -82,7 +82,7 @@ def test_every_numeric_option_refuses_nan_inf_and_negatives(parser):
     """No numeric option is left unchecked: each refuses NaN, infinity and -1."""
     numeric = [a for a in parser._actions if a.option_strings and isinstance(a.default, (int, float, list)) and not isinstance(a.default, bool) and a.choices is None]
     names = {a.option_strings[0] for a in numeric}
-    assert names == {"--seconds", "--seed", "--scaling", "--scaling-seconds", "--memory-seconds", "--sweep-runs", "--sweep-seconds", "--train-episodes", "--train-seconds", "--training-seconds", "--training-episodes", "--zones-seconds", "--race-seconds", "--race-episodes", "--race-every"}
+    assert names == {"--seconds", "--seed", "--scaling", "--scaling-seconds", "--memory-seconds", "--sweep-runs", "--sweep-seconds", "--train-episodes", "--train-seconds", "--training-seconds", "--training-episodes", "--zones-seconds", "--race-seconds", "--race-episodes", "--race-every", "--peer-pairs"}
     for action in numeric:
         for text in ("nan", "inf", "-1"):
             code, stderr = parse_failure(parser, [action.option_strings[0], text])

@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     if "modes" not in args.skip:
         with tempfile.TemporaryDirectory() as folder:
             networks = benchmark_networks(Path(folder), args.seconds, args.seed, args.peer == "sumo-rl")
-            section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl")
+            section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl", args.peer_pairs)
     if "scaling" not in args.skip and args.scaling:
         section_scaling(args.scaling, args.scaling_seconds, args.seed)
     if "memory" not in args.skip:

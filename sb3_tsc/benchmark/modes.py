@@ -3,6 +3,7 @@ peer, training and evaluation, each measured in its own process, and the table o
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -70,8 +71,9 @@ def replay_in_child(ops: list, command_args: list[str], subscribed: bool = False
     return {"wall_s": wall_s, "read_s": read_s, "rss_mb": peak_rss_mb()}
 
 
-def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:
-    """Print the modes section: one row per network and mode, with its targets' verdicts."""
+def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool, pairs: int = 1) -> None:
+    """Print the modes section: one row per network and mode, with its targets' verdicts (with the
+    peer, the median of ``pairs`` pairs of runs, this env's with random actions and the peer's)."""
     print(f"\n== modes: {seconds:g} s episodes, seed {seed}; 5 s decisions, 3 s yellow, 10/60 s min/max green")
     print("   Python per decision: wall time outside SUMO's step per agent and control step. x replay: wall time over")
     print("   bare SUMO replaying the same run's steps and signal changes (no subscriptions, no outputs): the true limit.")
@@ -99,8 +101,14 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                 if mode == "random":
                     random_wall = r["wall_s"]
                 if target == "peer" and random_wall is not None:
-                    speedup = r["wall_s"] / random_wall
-                    verdicts += [f"this env {speedup:.2f}x its speed (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
+                    ratios = [r["wall_s"] / random_wall]
+                    for _ in range(pairs - 1):  # the same episodes again, in turn: machine noise, not traffic
+                        ours = in_child(measure_mode, "random", network, seconds, seed, str(folder))
+                        theirs = in_child(measure_mode, "sumo-rl", network, seconds, seed, str(folder))
+                        ratios.append(theirs["wall_s"] / ours["wall_s"])
+                    speedup = statistics.median(ratios)
+                    spread = f", {len(ratios)} pairs {min(ratios):.2f}-{max(ratios):.2f}" if len(ratios) > 1 else ""
+                    verdicts += [f"this env {speedup:.2f}x its speed{' (median' + spread + ')' if spread else ''} (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
                 if isinstance(target, float):
                     verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
                 python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"

@@ -95,6 +95,12 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=whole_number(0, 2**32 - 1, f"a seed from 0 to {2**32 - 1}"), default=0)
     p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
+    p.add_argument(
+        "--peer-pairs",
+        type=whole_number(1, 20, "1 to 20 pairs"),
+        default=3,
+        help="with --peer: pairs of runs (this env's, the peer's, in turn) whose median ratio is quoted (default 3)",
+    )
     p.add_argument("--scaling", type=grid_side, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
     p.add_argument(
         "--scaling-seconds", type=episode_seconds(1500), default=1500.0, help="episode length of the scaling runs (default 1500)"
