@@ -6,6 +6,8 @@ import csv
 import json
 from pathlib import Path
 
+import pytest
+
 from sb3_tsc.benchmark.timing import in_child
 from sb3_tsc.benchmark.training import time_training
 from sb3_tsc.runner.config import load_config
@@ -60,7 +62,8 @@ def test_a_short_race_records_every_validation_after_its_training_minutes(tmp_pa
     assert [v[0] for v in r["validations"]] == [1, 2] and r["episodes"] == 2
     with (tmp_path / "training" / "episodes.csv").open() as f:
         rows = list(csv.DictReader(f))
-    assert [v[1] for v in r["validations"]] == [float(rows[0]["wall_s"]) / 60, (float(rows[0]["wall_s"]) + float(rows[1]["wall_s"])) / 60]
+    walls_s = [float(row["wall_s"]) for row in rows]
+    assert [v[1] for v in r["validations"]] == pytest.approx([walls_s[0] / 60, (walls_s[0] + walls_s[1]) / 60], rel=1e-12)
     summary = json.loads((tmp_path / "max-pressure" / "summary.json").read_text())
     saved = json.loads((tmp_path / "max-pressure" / "config.json").read_text())
     assert r["rule_s"] == summary["trip_delay_s"] and saved["env"]["seed"] == config.validation_seed  # the validation episode
