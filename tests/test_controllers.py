@@ -399,7 +399,7 @@ def test_edge_max_pressure_decides_on_the_grid_as_before():
     from importlib.metadata import version
 
     if version("eclipse-sumo") != "1.28.0":
-        pytest.skip("the pinned decisions were recorded with eclipse-sumo 1.25.0")
+        pytest.skip("the pinned decisions were recorded with eclipse-sumo 1.28.0")
     env = make_env(ScenarioConfig(demand="test"), EnvConfig(episode_s=1800.0, warmup_s=300.0, seed=0), tripinfo=False)
     mp = MaxPressure()
     try:
