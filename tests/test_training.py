@@ -190,12 +190,14 @@ def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path, quick_config):
     deadline = time.time() + 300
     while time.time() < deadline and not (latest.is_file() and latest.read_text().strip() == "episode-0001"):
         time.sleep(0.05)
-    time.sleep(1.5)  # well inside the second episode (each takes several seconds)
+    # well inside the second episode: half as long as the uninterrupted run's took on this machine
+    time.sleep(0.5 * float(episodes_csv(straight)[1]["wall_s"]))
     assert child.poll() is None, "the run finished before it could be killed"
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
     assert latest.read_text().strip() == "episode-0001"
-    assert len(episodes_csv(killed)) == 1
+    # a row written after the last checkpoint (a kill just before episode-0002's) is taken back on resume
+    assert len(episodes_csv(killed)) in (1, 2)
 
     resumed = cli("train", "--resume", str(killed), "--no-progress")
     assert resumed.returncode == 0, resumed.stderr
