@@ -13,6 +13,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -90,6 +92,37 @@ def same(a: list[th.Tensor], b: list[th.Tensor]) -> bool:
 # ---------------------------------------------------------------------------------------------
 # 1. SumTree
 # ---------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    capacity=st.integers(1, 70),
+    writes=st.lists(st.lists(st.tuples(st.integers(0, 69), st.floats(0.0, 1e3)), min_size=1, max_size=12), min_size=1, max_size=6),
+    quantiles=st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=1, max_size=10),
+)
+def test_sum_tree_matches_sums_worked_out_from_its_leaves(capacity, writes, quantiles):
+    """Batches of writes (duplicates too) against a plain array; every inner node is the sum of its
+    leaves added pairwise, and find gives the leaf whose cumulative interval holds each mass."""
+    tree, leaves = SumTree(capacity), np.zeros(capacity)
+    for batch in writes:
+        indices = np.array([i % capacity for i, _ in batch])
+        values = np.array([v for _, v in batch])
+        tree.update(indices, values)
+        for i, v in zip(indices, values):
+            leaves[i] = v  # the last write of an index wins
+    level = np.zeros(tree.leaves)
+    level[:capacity] = leaves
+    while level.size > 1:  # pairwise sums, level by level, as an independent route to each node
+        np.testing.assert_array_equal(tree.tree[level.size : 2 * level.size], level)
+        level = level[0::2] + level[1::2]
+    assert tree.total == level[0]
+    if tree.total > 0:
+        masses = np.array(quantiles) * tree.total
+        found = tree.find(masses)
+        assert np.all(leaves[found] > 0)
+        # the found leaf's interval holds the mass: mass minus the masses before it lies in [0, its own)
+        before = np.array([tree.tree[tree.leaves : tree.leaves + int(k)].sum() for k in found])
+        assert np.all(masses - before >= -1e-9 * tree.total) and np.all(masses - before < leaves[found] + 1e-9 * tree.total)
 
 
 def test_sum_tree_totals_find_updates_and_sampling_frequencies():

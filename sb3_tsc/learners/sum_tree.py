@@ -23,6 +23,11 @@ class SumTree:
         self.tree = np.zeros(2 * size, dtype=np.float64)
 
     @property
+    def depth(self) -> int:
+        """Levels of inner nodes above the leaves (trees pickled before keep only ``leaves``)."""
+        return self.leaves.bit_length() - 1
+
+    @property
     def total(self) -> float:
         return float(self.tree[1])
 
@@ -37,15 +42,15 @@ class SumTree:
             return
         if np.any(values < 0) or not np.all(np.isfinite(values)):
             raise ValueError("priorities must be finite and non-negative")
-        # last write wins for duplicate indices, as for a plain array assignment
+        # last write wins for duplicate indices, as for a plain array assignment; a parent listed
+        # twice is written twice with the same sum of its children, so no deduplication is needed
+        tree = self.tree
         nodes = self.leaves + indices
-        self.tree[nodes] = values
-        nodes = np.unique(nodes // 2)
-        while nodes[0] >= 1:
-            self.tree[nodes] = self.tree[2 * nodes] + self.tree[2 * nodes + 1]
-            if nodes[0] == 1:
-                break
-            nodes = np.unique(nodes // 2)
+        tree[nodes] = values
+        for _ in range(self.depth):
+            nodes >>= 1
+            left = nodes << 1
+            tree[nodes] = tree[left] + tree[left + 1]
 
     def set_one(self, index: int, value: float) -> None:
         """Set one leaf (the per-transition path: scalar arithmetic, no array overhead)."""
@@ -66,12 +71,12 @@ class SumTree:
 
     def find(self, masses: np.ndarray) -> np.ndarray:
         """Leaf index holding each cumulative mass in ``[0, total)``."""
-        masses = np.asarray(masses, dtype=np.float64).copy()
+        masses = np.array(masses, dtype=np.float64)
         nodes = np.ones(masses.shape, dtype=np.int64)
-        while nodes[0] < self.leaves:
-            left = 2 * nodes
-            left_sum = self.tree[left]
+        for _ in range(self.depth):
+            nodes <<= 1  # the left child
+            left_sum = self.tree[nodes]
             go_right = masses >= left_sum
-            masses = np.where(go_right, masses - left_sum, masses)
-            nodes = np.where(go_right, left + 1, left)
+            np.subtract(masses, left_sum, out=masses, where=go_right)
+            nodes += go_right
         return np.minimum(nodes - self.leaves, self.capacity - 1)
