@@ -968,17 +968,19 @@ def test_every_step_reading_stores_each_control_step():
 # ---------------------------------------------------------------------------------------------
 
 
-def filled_learners(dims: list[int], **config) -> list[PrioritizedDQN]:
-    """Learners of input sizes ``dims`` (seeds 0, 1, ...) whose buffers hold 80 random steps each,
-    the same for the same arguments: decisions at two steps of three, an episode end every 30."""
+def filled_learners(dims: list[int], actions: list[int] | None = None, **config) -> list[PrioritizedDQN]:
+    """Learners of input sizes ``dims`` and action counts ``actions`` (default 2 each; seeds 0, 1,
+    ...) whose buffers hold 80 random steps each, the same for the same arguments: decisions at two
+    steps of three, an episode end every 30."""
     models = []
     for k, dim in enumerate(dims):
-        model = learner(obs_dim=dim, seed=k, learning_starts=10**9, **config)
+        n_actions = actions[k] if actions else 2
+        model = make_learner(box(dim), gym.spaces.Discrete(n_actions), LearnerConfig(learning_starts=10**9, **config), k, 100)
         feeder = LockstepLearner(model)
         rng = np.random.default_rng(100 + k)
         for t in range(80):
             obs, next_obs = rng.random(dim, dtype=np.float32), rng.random(dim, dtype=np.float32)
-            feeder.store(obs, int(rng.integers(2)), float(rng.normal()), next_obs, truncated=t % 30 == 29, had_choice=True, decision=t % 3 != 1)
+            feeder.store(obs, int(rng.integers(n_actions)), float(rng.normal()), next_obs, truncated=t % 30 == 29, had_choice=True, decision=t % 3 != 1)
         models.append(model)
     return models
 
@@ -1032,13 +1034,19 @@ BATCHED_CASES = {
 }
 
 
+@pytest.mark.parametrize("actions", [None, [2, 3, 2, 4, 2]], ids=["two actions", "two to four actions"])
 @pytest.mark.parametrize("case", sorted(BATCHED_CASES))
-def test_batched_rounds_match_sequential_rounds_with_dropout_per_and_two_input_sizes(case, monkeypatch):
+def test_batched_rounds_match_sequential_rounds_with_dropout_per_and_two_input_sizes(case, actions, monkeypatch):
+    import sb3_tsc.learners.batched_update as batched_update
+
     config = BATCHED_CASES[case]
-    dims = [4, 6, 4, 6, 6]  # two groups, interleaved: the dropout masks of both come from one generator
-    sequential, batched = filled_learners(dims, **config), filled_learners(dims, **config)
+    dims = [4, 6, 4, 6, 6]  # interleaved sizes: the dropout masks of all come from one generator in this order
+    sequential, batched = filled_learners(dims, actions, **config), filled_learners(dims, actions, **config)
     before = [params(m.q_net) for m in sequential]
     refuse_own_train(batched, monkeypatch)
+    groups = []  # networks of other input and action counts stack padded: one group of five
+    real_group = batched_update._train_group
+    monkeypatch.setattr(batched_update, "_train_group", lambda plans, *args: groups.append(len(plans)) or real_group(plans, *args))
     for seed in range(3):  # Adam's moments exist from the second round on: optimizers step together then
         states = learning_round(sequential, False, seed)
         batched_states = learning_round(batched, True, seed)
@@ -1046,10 +1054,11 @@ def test_batched_rounds_match_sequential_rounds_with_dropout_per_and_two_input_s
         assert_learned_alike(sequential, batched)
         if seed == 0:
             first_round = [params(m.q_net) for m in batched]
+    assert groups == [5, 5, 5]
     assert all(not same(params(m.q_net), b) for m, b in zip(sequential, before))
     assert all(m.replay_buffer.tree[np.arange(m.replay_buffer.size())].std() > 0 for m in sequential)  # priorities were set
     # the comparison sees the masks: the same first round with another seed's masks gives other weights
-    other = filled_learners(dims, **config)
+    other = filled_learners(dims, actions, **config)
     learning_round(other, True, 99)
     differs = max(float((p - q).abs().max()) for m, b in zip(other, first_round) for p, q in zip(params(m.q_net), b))
     assert differs > 1e-4

@@ -1,11 +1,13 @@
-"""One learning step of many independent learners at once, equal-shaped Q-networks stacked.
+"""One learning step of many independent learners at once, their Q-networks stacked.
 
 A :class:`~sb3_tsc.learners.dqn.PrioritizedDQN` of Table 2 fits a batch with a few small matrix
 products, so 16 learners training one after another spend most of a learning step in torch's
 per-call overhead. :func:`train_together` gives every learner the learning step its own ``train``
 would give it, but computes the forward and backward passes of all learners whose Q-networks have
-the same layers (on the grid: agents with as many neighbours) together, one batched matrix
-product per layer over a stacked first axis (:mod:`~sb3_tsc.learners.stacked`):
+the same hidden layers together, one batched matrix product per layer over a stacked first axis
+(:mod:`~sb3_tsc.learners.stacked`); networks with other numbers of inputs or actions (on the
+grid: agents with other numbers of neighbours; on other networks: lights with other lanes or
+phases) stack padded with zeros, their padded actions left out of every target:
 
 * each learner samples its own batch from its own buffer with its own generator; batches that do
   not depend on the last gradient step's priorities (uniform replay) are drawn up front, learner
@@ -28,12 +30,14 @@ rounding (a batched product adds in another order), not bit for bit.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
 import torch as th
+import torch.nn.functional as F
 
 from sb3_tsc.learners.config import LearnerConfig
 from sb3_tsc.learners.dqn import PrioritizedDQN, td_targets, weighted_loss
@@ -43,6 +47,7 @@ from sb3_tsc.learners.stacked import (
     draw_dropout_masks,
     dropout_widths,
     network_structure,
+    stack_key,
     stack_parameters,
     stacked_forward,
 )
@@ -112,46 +117,69 @@ def train_together(models: Sequence[PrioritizedDQN]) -> None:
             model.train(model.gradient_steps, model.batch_size)  # now, so its draws keep their place
             continue
         config = model.learner_config
-        key = (signature, model.batch_size, model.gradient_steps, config.loss, config.double_q)
+        key = (stack_key(signature), model.batch_size, model.gradient_steps, config.loss, config.double_q)
         groups.setdefault(key, []).append(_prepare(model, signature))
     for (signature, _batch_size, gradient_steps, loss, double_q), plans in groups.items():
         _train_group(plans, signature, gradient_steps, loss, double_q)
 
 
-def _train_group(plans: list[_Plan], signature: Signature, gradient_steps: int, loss: str, double_q: bool) -> None:
-    """The gradient steps of learners of one signature, batch size, loss and target rule."""
+def _padded(tensors: Sequence[th.Tensor], width: int) -> th.Tensor:
+    """Tensors ``(..., w_g)`` stacked as ``(G, ..., width)``, zeros after each one's own ``w_g``."""
+    return th.stack([t if t.shape[-1] == width else F.pad(t, (0, width - t.shape[-1])) for t in tensors])
+
+
+def _train_group(plans: list[_Plan], key: Signature, gradient_steps: int, loss: str, double_q: bool) -> None:
+    """The gradient steps of learners of one :func:`~sb3_tsc.learners.stacked.stack_key`, batch
+    size, loss and target rule."""
     models = [plan.model for plan in plans]
-    target_parameters = stack_parameters([m.q_net_target for m in models])  # synced in _on_step only
     own_parameters = [network_structure(m.q_net)[1] for m in models]
+    inputs = [params[0][0].shape[1] for params in own_parameters]
+    actions = [params[-1][0].shape[0] for params in own_parameters]
+    width, choices = max(inputs), max(actions)
+    pad_in = width if min(inputs) < width else None
+    pad_out = choices if min(actions) < choices else None
+    # Q-values of padded actions: never a best next action (-inf), no part of a learner's mean Q
+    padded_actions = th.arange(choices).view(1, 1, -1) >= th.tensor(actions).view(-1, 1, 1) if pad_out else None
+    target_parameters = stack_parameters([m.q_net_target for m in models], inputs=pad_in, outputs=pad_out)  # synced in _on_step only
     max_norms = th.tensor([m.max_grad_norm for m in models], dtype=th.float32)
     for step in range(gradient_steps):
         batches = [plan.batch(step) for plan in plans]
         data = [b[0] for b in batches]
-        obs = th.stack([d.observations for d in data]).float().flatten(2)  # as the network's Flatten
-        next_obs = th.stack([d.next_observations for d in data]).float().flatten(2)
+        obs = _padded([d.observations.float().flatten(1) for d in data], width)  # as the network's Flatten
+        next_obs = _padded([d.next_observations.float().flatten(1) for d in data], width)
         rewards = th.stack([d.rewards for d in data])
         # a one-step buffer has no discounts: gamma, as a float32 number like the tensor train multiplies by
         discounts = th.stack([th.as_tensor(m.bootstrap_discounts(d), dtype=th.float32).expand_as(d.rewards) for m, d in zip(models, data)])
-        online = stack_parameters([m.q_net for m in models], requires_grad=True)  # the optimizers moved them
+        online = stack_parameters([m.q_net for m in models], requires_grad=True, inputs=pad_in, outputs=pad_out)  # the optimizers moved them
         with th.no_grad():
-            next_target = stacked_forward(signature, target_parameters, next_obs)
-            next_online = stacked_forward(signature, online, next_obs) if double_q else None
+            next_target = stacked_forward(key, target_parameters, next_obs)
+            next_online = stacked_forward(key, online, next_obs) if double_q else None
+            if padded_actions is not None:
+                next_target = next_target.masked_fill(padded_actions, -math.inf)
+                next_online = next_online.masked_fill(padded_actions, -math.inf) if double_q else None
             target = td_targets(rewards, th.stack([d.dones for d in data]), discounts, next_target, next_online)
-        masks = [th.stack(layer) for layer in zip(*(plan.masks[step] for plan in plans))]
-        current_all = stacked_forward(signature, online, obs, masks)
+        masks = [_padded(layer, max(m.shape[-1] for m in layer)) for layer in zip(*(plan.masks[step] for plan in plans))]
+        current_all = stacked_forward(key, online, obs, masks)
         current = current_all.gather(-1, th.stack([d.actions.long() for d in data]))
         losses = weighted_loss(current, target, th.stack([b[1] for b in batches]), loss)
         flat = [t for pair in online for t in pair]
         # learners are independent: the gradient of the sum with respect to row g is learner g's own
         grads = th.autograd.grad(losses.sum(), flat)
-        clip_per_learner(grads, max_norms)
+        clip_per_learner(grads, max_norms)  # padded rows and columns have zero gradients
         for k, params in enumerate(own_parameters):
             for (weight, bias), grad_weight, grad_bias in zip(params, grads[0::2], grads[1::2]):
-                weight.grad, bias.grad = grad_weight[k], grad_bias[k]
+                if pad_in or pad_out:
+                    weight.grad = grad_weight[k, : weight.shape[0], : weight.shape[1]].contiguous()
+                    bias.grad = grad_bias[k, : bias.shape[0]]
+                else:
+                    weight.grad, bias.grad = grad_weight[k], grad_bias[k]
         step_optimizers([m.policy.optimizer for m in models])
         td = (current - target).detach().abs().cpu().numpy().reshape(len(models), -1)
         loss_values = losses.detach().tolist()
-        q_means = current_all.detach().mean(dim=(1, 2)).tolist()
+        if padded_actions is None:
+            q_means = current_all.detach().mean(dim=(1, 2)).tolist()
+        else:
+            q_means = [float(current_all[k, :, :n].detach().mean()) for k, n in enumerate(actions)]
         for k, plan in enumerate(plans):
             if plan.model.learner_config.per.enabled:
                 plan.model.replay_buffer.update_priorities(data[k].indices, td[k])

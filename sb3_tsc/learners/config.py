@@ -80,7 +80,7 @@ class LearnerConfig:
 
     ``batched_updates`` (independent learners in lockstep only; no effect on the shared learner):
     the learners due to learn at a control step learn together once all of them have stored it,
-    equal-shaped networks in one batched gradient step
+    networks of equal hidden layers in one batched gradient step
     (:func:`~sb3_tsc.learners.batched_update.train_together`). Each learner's samples, dropout
     masks, optimizer state and priorities stay its own and come in the same order, so the result
     is that of learning one after another up to float rounding, not bit for bit. On by default

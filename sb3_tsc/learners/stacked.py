@@ -1,9 +1,13 @@
-"""Q-networks of equal layer shapes stacked along a first axis: their forward pass and dropout masks.
+"""Q-networks stacked along a first axis: their forward pass and dropout masks.
 
 Learners whose Q-networks have the same layers (on the grid: agents with as many neighbours) can
 be evaluated together: the weights of each Linear layer are stacked into one ``(G, out, in)``
-tensor and each layer is one batched matrix product (``baddbmm``). The Table 2 network is a chain
-of Linear, ReLU and Dropout layers (:func:`~sb3_tsc.learners.batched.network_layers`), which is
+tensor and each layer is one batched matrix product (``baddbmm``). Networks that differ only in
+their number of inputs or actions (lights with other numbers of lanes or phases) stack too, padded
+with zeros (:func:`stack_key`): a zero input column adds nothing to the first layer's products,
+and a padded action's zero row is never an action taken nor, masked, a best next action. The
+Table 2 network is a chain of Linear, ReLU and Dropout layers
+(:func:`~sb3_tsc.learners.batched.network_layers`), which is
 all this evaluates. Dropout takes masks given by the caller, drawn by :func:`draw_dropout_masks`
 exactly as torch's CPU dropout draws them, so a stacked fitting pass drops what each network's
 own would have dropped.
@@ -15,6 +19,7 @@ import weakref
 from typing import Any, Sequence
 
 import torch as th
+import torch.nn.functional as F
 
 from sb3_tsc.learners.batched import network_layers
 
@@ -58,22 +63,43 @@ def network_structure(q_net: th.nn.Module) -> tuple[Signature, LinearParameters]
     return _STRUCTURES[q_net]
 
 
-def stack_parameters(q_nets: Sequence[th.nn.Module], requires_grad: bool = False) -> list[tuple[th.Tensor, th.Tensor]]:
+def stack_key(signature: Signature) -> Signature:
+    """What networks stacked together must share: their signature but the first layer's number of
+    inputs and the last layer's number of outputs, which :func:`stack_parameters` pads."""
+    linears = [k for k, layer in enumerate(signature) if layer[0] == "linear"]
+    key = list(signature)
+    key[linears[0]] = ("linear", None, key[linears[0]][2])
+    key[linears[-1]] = ("linear", key[linears[-1]][1] if len(linears) > 1 else None, None)
+    return tuple(key)
+
+
+def stack_parameters(
+    q_nets: Sequence[th.nn.Module], requires_grad: bool = False, inputs: int | None = None, outputs: int | None = None
+) -> list[tuple[th.Tensor, th.Tensor]]:
     """Copies of the networks' Linear weights ``(G, out, in)`` and biases ``(G, out)``, stacked.
 
     Parameters
     ----------
     q_nets:
-        G networks of one signature (:func:`network_structure`).
+        G networks of one :func:`stack_key`.
     requires_grad:
         Make the stacks leaves of autograd (the fitting pass differentiates with respect to them).
+    inputs, outputs:
+        Pad the first layer's weights with zero columns to ``inputs`` and the last layer's
+        weights and biases with zero rows to ``outputs``; None: the networks' own (all equal).
     """
     per_net = [network_structure(net)[1] for net in q_nets]
+    last = len(per_net[0]) - 1
     stacked = []
-    for k in range(len(per_net[0])):
-        weight = th.stack([layers[k][0].detach() for layers in per_net]).requires_grad_(requires_grad)
-        bias = th.stack([layers[k][1].detach() for layers in per_net]).requires_grad_(requires_grad)
-        stacked.append((weight, bias))
+    for k in range(last + 1):
+        weights = [layers[k][0].detach() for layers in per_net]
+        biases = [layers[k][1].detach() for layers in per_net]
+        if k == 0 and inputs is not None:
+            weights = [F.pad(w, (0, inputs - w.shape[1])) for w in weights]
+        if k == last and outputs is not None:
+            weights = [F.pad(w, (0, 0, 0, outputs - w.shape[0])) for w in weights]
+            biases = [F.pad(b, (0, outputs - b.shape[0])) for b in biases]
+        stacked.append((th.stack(weights).requires_grad_(requires_grad), th.stack(biases).requires_grad_(requires_grad)))
     return stacked
 
 
