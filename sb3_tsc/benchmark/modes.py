@@ -84,7 +84,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
     with tempfile.TemporaryDirectory() as work:
         for name, network in networks.items():
             folder = Path(work) / "".join(c if c.isalnum() else "-" for c in name)  # one folder per network
-            random_wall = None
+            random_wall = floor_wall = None
             for row, (mode, label, target) in enumerate(m for m in MODES if peer or m[0] != "sumo-rl"):
                 r = in_child(measure_mode, mode, network, seconds, seed, str(folder))
                 share = 100 * r["step_s"] / r["wall_s"]
@@ -100,6 +100,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     verdicts += [f"< {PYTHON_US_PER_DECISION:g} us {'met' if per_decision_us < PYTHON_US_PER_DECISION else 'MISSED'}"]
                 if mode == "random":
                     random_wall = r["wall_s"]
+                    floor_wall = subscribed["wall_s"] if "replay" in r else None  # no env reading every vehicle runs faster
                 if target == "peer" and random_wall is not None:
                     ratios = [r["wall_s"] / random_wall]
                     for _ in range(pairs - 1):  # the same episodes again, in turn: machine noise, not traffic
@@ -109,6 +110,10 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     speedup = statistics.median(ratios)
                     spread = f", {len(ratios)} pairs {min(ratios):.2f}-{max(ratios):.2f}" if len(ratios) > 1 else ""
                     verdicts += [f"this env {speedup:.2f}x its speed{' (median' + spread + ')' if spread else ''} (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
+                    if floor_wall:
+                        most = r["wall_s"] / floor_wall  # the peer's first run over this env's read floor
+                        below = " (the target is below that floor)" if most < PEER_SPEEDUP else ""
+                        verdicts += [f"read floor: at most {most:.2f}x{below}"]
                 if isinstance(target, float):
                     verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
                 python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"
