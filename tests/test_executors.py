@@ -53,6 +53,18 @@ def test_a_finished_run_records_the_code_that_made_it(local_results):
         assert isinstance(code["modified"], bool)
 
 
+def test_the_code_recorded_is_the_code_the_run_started_with(tmp_path, monkeypatch):
+    import sb3_tsc.reproduce.executor as executor
+
+    ran = []  # a commit made while the run runs must not be recorded as the run's code
+    monkeypatch.setattr(executor, "code_version", lambda: {"commit": "after" if ran else "before"})
+    real_evaluate = executor.evaluate
+    monkeypatch.setattr(executor, "evaluate", lambda *args, **kwargs: ran.append(1) or real_evaluate(*args, **kwargs))
+    run = tiny_sweep()[0]
+    executor.execute_run(run, str(tmp_path), str(CONFIGS))
+    assert ran and json.loads((tmp_path / run.key / "run.json").read_text())["code"] == {"commit": "before"}
+
+
 def test_ray_runs_the_sweep_like_local_processes(local_results, tmp_path):
     import ray  # the [ray] extra, which the test command installs
 

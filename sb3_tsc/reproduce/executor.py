@@ -76,6 +76,7 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
 
     torch.set_num_threads(1)
     started = time.perf_counter()
+    code = code_version()  # as the run starts: a commit made while it runs did not make it
     out = Path(root) / run.key
     if run.kind == "network":
         p = run.params
@@ -95,7 +96,7 @@ def execute_run(run: RunSpec, root: str, configs_dir: str) -> float:
         else:
             evaluate(config, out, progress=False, overwrite=True)
     wall = time.perf_counter() - started
-    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": run.params, "wall_s": wall, "code": code_version()})
+    write_json(out / "run.json", {"status": FINISHED, "kind": run.kind, "params": run.params, "wall_s": wall, "code": code})
     return wall
 
 
