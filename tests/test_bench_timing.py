@@ -76,3 +76,20 @@ def test_the_benchmark_maps_total_is_a_hundred_episodes_a_map():
     assert resco_total(8, 60.0, 27.0).endswith("1.7 h; SUMO alone on them 0.8 h (target <= 2 h: met)")
     assert resco_total(8, 180.0, 36.0).endswith("5.0 h; SUMO alone on them 1.0 h (target <= 2 h: MISSED)")
     assert resco_total(8, 360.0, 90.0).endswith("10.0 h; SUMO alone on them 2.5 h (target <= 2 h: MISSED; the target is below SUMO alone)")
+
+
+def test_the_maps_are_timed_with_the_configuration_their_search_chose(tmp_path, monkeypatch):
+    import sb3_tsc.benchmark.training as training
+
+    configs = tmp_path / "experiments" / "configs"
+    configs.mkdir(parents=True)
+    monkeypatch.setattr(training, "CONFIGS", configs)
+    assert training.map_config() == "resco-dqn"  # no search has chosen
+    chosen = tmp_path / "results" / "resco-search" / "chosen.json"
+    chosen.parent.mkdir(parents=True)
+    chosen.write_text(json.dumps({"candidate": "mine", "score": 0.1}))
+    assert training.map_config() == "resco-dqn"  # a choice with no configuration file
+    (configs / "mine.toml").write_text('base = "resco-dqn"\n')
+    assert training.map_config() == "mine"
+    chosen.write_text("{not json")
+    assert training.map_config() == "resco-dqn"

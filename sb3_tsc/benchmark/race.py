@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_tsc.benchmark.timing import in_child
-from sb3_tsc.benchmark.training import map_training, thesis_training
+from sb3_tsc.benchmark.training import map_config, map_training, thesis_training
 
 
 def race(config_dict: dict[str, Any], controller: str, work: str) -> dict[str, Any]:
@@ -49,12 +49,14 @@ def first_beat(result: dict[str, Any]) -> tuple[int, float, float] | None:
 
 
 def section_race(seconds: float, episodes: int, every: int, maps: list[str], seed: int) -> None:
-    """Print the race section: the thesis grid's tuned S2R2L training and ``resco-dqn`` on ``maps``."""
+    """Print the race section: the thesis grid's tuned S2R2L training and the maps' configuration
+    (:func:`~sb3_tsc.benchmark.training.map_config`) on ``maps``."""
     print(f"\n== race: training minutes (episodes' wall, validation excluded) until validation first beats Max Pressure")
     print(f"   (validation every {every} episodes, at most {episodes}; trip delay on the run's validation episode)")
     print(f"{'training':<44}{'Max Pressure s':>15}{'first beaten':>14}{'minutes':>9}{'delay s':>9}  validations (episodes: delay s)")
     runs = [("thesis grid, tuned S2R2L", thesis_training(seconds, episodes, seed), "max-pressure")]
-    runs += [(f"{m}, resco-dqn", map_training(m, episodes, seed), "max-pressure-lane") for m in maps]
+    config_name = map_config()
+    runs += [(f"{m}, {config_name}", map_training(m, episodes, seed, config_name), "max-pressure-lane") for m in maps]
     with tempfile.TemporaryDirectory() as work:
         for k, (name, config, controller) in enumerate(runs):
             config = config.with_overrides(validation_every=every)

@@ -1,7 +1,8 @@
 """The training section: how long a training episode takes next to SUMO alone on the same episode.
 
 For the thesis grid (the tuned configuration, S2R2L, 16 learners on the train demand) and for each
-benchmark map under its protocol (``resco-dqn.toml``), a short training runs in its own process
+benchmark map under its protocol (the configuration the maps' search chose, :func:`map_config`),
+a short training runs in its own process
 and the wall time of its last episode (a learning one: the first may still be filling the replay
 buffers) is set beside SUMO alone on that episode. SUMO alone is bare SUMO replaying the steps and
 signal changes the same training made in one process (``pipelined = false``, recorded): the same
@@ -38,8 +39,21 @@ def thesis_training(seconds: float, episodes: int, seed: int, sequential: bool =
     return config.with_overrides(**SEQUENTIAL) if sequential else config
 
 
-def map_training(name: str, episodes: int, seed: int):
-    """``resco-dqn.toml`` on benchmark map ``name`` under its protocol, for its own hour, validation off."""
+def map_config() -> str:
+    """The benchmark maps' training configuration: the one their search chose
+    (``results/resco-search/chosen.json``, what ``reproduce resco`` reports first), else ``resco-dqn``."""
+    import json
+
+    chosen = CONFIGS.parents[1] / "results" / "resco-search" / "chosen.json"
+    try:
+        name = json.loads(chosen.read_text())["candidate"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return "resco-dqn"
+    return name if isinstance(name, str) and (CONFIGS / f"{name}.toml").is_file() else "resco-dqn"
+
+
+def map_training(name: str, episodes: int, seed: int, config_name: str = "resco-dqn"):
+    """Configuration ``config_name`` on benchmark map ``name`` under its protocol, for its own hour, validation off."""
     from sb3_tsc.reproduce.resco import episode_length
     from sb3_tsc.reproduce.resco_plan import HOUR
     from sb3_tsc.runner import ScenarioConfig
@@ -48,7 +62,7 @@ def map_training(name: str, episodes: int, seed: int):
 
     scenario = ScenarioConfig(benchmark_map=name)
     env = merged(benchmark_map(name).env_settings(), {"episode_s": episode_length(HOUR, scenario)})
-    config = load_config(CONFIGS / "resco-dqn.toml").with_overrides(episodes=episodes, seed=seed, validation_every=0, env=env)
+    config = load_config(CONFIGS / f"{config_name}.toml").with_overrides(episodes=episodes, seed=seed, validation_every=0, env=env)
     return replace(config, scenario=scenario)
 
 
@@ -119,10 +133,11 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
         print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis))
         print(row("  the env's step inside it (a pipelined run's floor)", thesis["env_step_s"], thesis), flush=True)
         episode_s, replay_s = 0.0, 0.0
+        config_name = map_config()
         for name in maps:
-            r = measure(map_training(name, 2, seed), Path(work) / name)
+            r = measure(map_training(name, 2, seed, config_name), Path(work) / name)
             extra = f"(in one process {r['in_process_s'] / r['replay_s']:.2f}x, env's step {r['env_step_s'] / r['replay_s']:.2f}x, floor {r['subscribed_s'] / r['replay_s']:.2f}x)"
-            print(row(f"{name}, resco-dqn, its protocol", r["configured_s"], r, extra), flush=True)
+            print(row(f"{name}, {config_name}, its protocol", r["configured_s"], r, extra), flush=True)
             episode_s, replay_s = episode_s + r["configured_s"], replay_s + r["replay_s"]
         if maps:
             print(resco_total(len(maps), episode_s, replay_s), flush=True)
