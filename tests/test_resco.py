@@ -200,7 +200,7 @@ def test_controllers_on_one_map_end_to_end(tmp_path):
         assert (env["episode_s"], env["seed"], env["warmup_s"], env["timing"]["control_step_s"]) == (300.0, k, 0.0, 10.0)
         delays.append(json.loads((folder / "summary.json").read_text())["trip_delay_s"])
     text = (out / "resco" / "README.md").read_text()
-    assert f"| max-wave | Greedy | 3 | {sum(delays) / 3:.1f} |" in text and "not measured from RESCO's result files" in text
+    assert f"| max-wave | Greedy | 3 | {sum(delays) / 3:.1f} |" in text and "not published as numbers (RESCO's repository shows this map's results only in a figure)" in text
     refused = subprocess.run([*cmd, "--sumocfg", "my.sumocfg"], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert refused.returncode == 2 and "reproduce resco runs RESCO's own maps" in refused.stderr
 

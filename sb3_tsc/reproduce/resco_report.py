@@ -37,7 +37,7 @@ WITHIN = 0.10  # lane Max Pressure "within 10 %" of RESCO's Greedy: at most 10 %
 
 def published(path: Path = PUBLISHED) -> dict[str, dict[str, float | None]]:
     """Map -> RESCO's column -> trip delay in s (None: not given, ``-``); a map whose cells are all
-    empty is left out (not measured from RESCO's result files)."""
+    empty is left out (RESCO publishes those maps' results only in a figure)."""
     if not path.is_file():
         return {}
     with path.open() as f:
@@ -230,7 +230,8 @@ def map_section(root: Path, m: str, sec: Any, rows: list[dict[str, Any]], refs: 
         )
     dropping = sum(r["dropped"] > 0 for r in rows)
     lines.append("No vehicle dropped in any run, so the trip delay is RESCO's." if not dropping else f"WARNING: {dropping} row(s) dropped vehicles: their trip delay is not RESCO's.")
-    shown = ", ".join(f"{k} {'-' if v is None else f'{v:g}'}" for k, v in refs.items()) if refs else "not measured from RESCO's result files"
+    unpublished = "not published as numbers (RESCO's repository shows this map's results only in a figure)"
+    shown = ", ".join(f"{k} {'-' if v is None else f'{v:g}'}" for k, v in refs.items()) if refs else unpublished
     lines += ["", markdown_table([_display(r) for r in rows], COLUMNS), f"RESCO published (trip delay, s): {shown}.", "", f"**Targets**: {targets(rows, refs)}.", ""]
     return lines
 
