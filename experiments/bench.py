@@ -33,7 +33,8 @@ cluster   A real Ray cluster on this machine (``ray start --head`` on 127.0.0.1 
           joined with ``ray start --address``, one CPU each): the sweep sent to it with
           ``--address`` against one local worker; both nodes are stopped at the end.
 training  A tuned S2R2L training on the thesis grid (16 learners, 20000 s episodes) and
-          ``resco-dqn`` on each benchmark map under its protocol (fetched at first use): wall time
+          the maps' chosen configuration (``results/resco-search/chosen.json``, else ``resco-dqn``)
+          on each benchmark map under its protocol (fetched at first use): wall time
           of the last training episode per 1000 simulated s, over SUMO alone on that episode
           (target for the thesis grid: at most 1.4x); the thesis grid also as runs trained before
           pipelining and batched updates were the defaults, for the gain; SUMO's step and the
@@ -42,7 +43,8 @@ zones     On the thesis grid and the same maps, with random actions: one context
           junction around the detection zones against the env's one subscription of every
           vehicle, both read at every step of one episode: vehicles read, milliseconds per
           reading, and whether every zone reading is equal.
-race      The tuned S2R2L training on the thesis grid (and ``resco-dqn`` on ``--race-maps``),
+race      The tuned S2R2L training on the thesis grid (and the maps' chosen configuration on
+          ``--race-maps``),
           validating every ``--race-every`` episodes: the training minutes until the first
           validation trip delay at or below Max Pressure's on the same validation episode.
 
