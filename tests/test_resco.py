@@ -16,7 +16,8 @@ import pytest
 from sb3_tsc.errors import ConfigError
 from sb3_tsc.reproduce import load_plan, plan_runs
 from sb3_tsc.reproduce.resco_plan import RescoPlan
-from sb3_tsc.reproduce.resco_report import SEARCH_ROOT, headline, published, report_resco, targets
+from sb3_tsc.reproduce.resco_report import headline, published, report_resco, targets
+from sb3_tsc.reproduce.resco_search import ROOT as SEARCH_ROOT
 from sb3_tsc.reproduce.run_configs import run_config
 from sb3_tsc.runner import EvalConfig, ScenarioConfig, TrainConfig
 from sb3_tsc.scenario.benchmark_maps import MAX_GREEN_S

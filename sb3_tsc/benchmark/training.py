@@ -42,14 +42,10 @@ def thesis_training(seconds: float, episodes: int, seed: int, sequential: bool =
 def map_config() -> str:
     """The benchmark maps' training configuration: the one their search chose
     (``results/resco-search/chosen.json``, what ``reproduce resco`` reports first), else ``resco-dqn``."""
-    import json
+    from sb3_tsc.reproduce.resco_search import chosen_candidate
 
-    chosen = CONFIGS.parents[1] / "results" / "resco-search" / "chosen.json"
-    try:
-        name = json.loads(chosen.read_text())["candidate"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return "resco-dqn"
-    return name if isinstance(name, str) and (CONFIGS / f"{name}.toml").is_file() else "resco-dqn"
+    name = chosen_candidate(CONFIGS.parents[1] / "results")
+    return name if name is not None and (CONFIGS / f"{name}.toml").is_file() else "resco-dqn"
 
 
 def map_training(name: str, episodes: int, seed: int, config_name: str = "resco-dqn"):

@@ -37,7 +37,6 @@ from typing import Any, Sequence
 
 import numpy as np
 import torch as th
-import torch.nn.functional as F
 
 from sb3_tsc.learners.config import LearnerConfig
 from sb3_tsc.learners.dqn import PrioritizedDQN, td_targets, weighted_loss
@@ -47,6 +46,7 @@ from sb3_tsc.learners.stacked import (
     draw_dropout_masks,
     dropout_widths,
     network_structure,
+    padded_stack,
     stack_key,
     stack_parameters,
     stacked_forward,
@@ -123,11 +123,6 @@ def train_together(models: Sequence[PrioritizedDQN]) -> None:
         _train_group(plans, signature, gradient_steps, loss, double_q)
 
 
-def _padded(tensors: Sequence[th.Tensor], width: int) -> th.Tensor:
-    """Tensors ``(..., w_g)`` stacked as ``(G, ..., width)``, zeros after each one's own ``w_g``."""
-    return th.stack([t if t.shape[-1] == width else F.pad(t, (0, width - t.shape[-1])) for t in tensors])
-
-
 def _train_group(plans: list[_Plan], key: Signature, gradient_steps: int, loss: str, double_q: bool) -> None:
     """The gradient steps of learners of one :func:`~sb3_tsc.learners.stacked.stack_key`, batch
     size, loss and target rule."""
@@ -145,8 +140,8 @@ def _train_group(plans: list[_Plan], key: Signature, gradient_steps: int, loss: 
     for step in range(gradient_steps):
         batches = [plan.batch(step) for plan in plans]
         data = [b[0] for b in batches]
-        obs = _padded([d.observations.float().flatten(1) for d in data], width)  # as the network's Flatten
-        next_obs = _padded([d.next_observations.float().flatten(1) for d in data], width)
+        obs = padded_stack([d.observations.float().flatten(1) for d in data], width)  # as the network's Flatten
+        next_obs = padded_stack([d.next_observations.float().flatten(1) for d in data], width)
         rewards = th.stack([d.rewards for d in data])
         # a one-step buffer has no discounts: gamma, as a float32 number like the tensor train multiplies by
         discounts = th.stack([th.as_tensor(m.bootstrap_discounts(d), dtype=th.float32).expand_as(d.rewards) for m, d in zip(models, data)])
@@ -158,7 +153,7 @@ def _train_group(plans: list[_Plan], key: Signature, gradient_steps: int, loss: 
                 next_target = next_target.masked_fill(padded_actions, -math.inf)
                 next_online = next_online.masked_fill(padded_actions, -math.inf) if double_q else None
             target = td_targets(rewards, th.stack([d.dones for d in data]), discounts, next_target, next_online)
-        masks = [_padded(layer, max(m.shape[-1] for m in layer)) for layer in zip(*(plan.masks[step] for plan in plans))]
+        masks = [padded_stack(layer, max(m.shape[-1] for m in layer)) for layer in zip(*(plan.masks[step] for plan in plans))]
         current_all = stacked_forward(key, online, obs, masks)
         current = current_all.gather(-1, th.stack([d.actions.long() for d in data]))
         losses = weighted_loss(current, target, th.stack([b[1] for b in batches]), loss)
@@ -168,11 +163,9 @@ def _train_group(plans: list[_Plan], key: Signature, gradient_steps: int, loss: 
         clip_per_learner(grads, max_norms)  # padded rows and columns have zero gradients
         for k, params in enumerate(own_parameters):
             for (weight, bias), grad_weight, grad_bias in zip(params, grads[0::2], grads[1::2]):
-                if pad_in or pad_out:
-                    weight.grad = grad_weight[k, : weight.shape[0], : weight.shape[1]].contiguous()
-                    bias.grad = grad_bias[k, : bias.shape[0]]
-                else:
-                    weight.grad, bias.grad = grad_weight[k], grad_bias[k]
+                # each learner's own rows and columns (all of them when nothing is padded: no copy)
+                weight.grad = grad_weight[k, : weight.shape[0], : weight.shape[1]].contiguous()
+                bias.grad = grad_bias[k, : bias.shape[0]]
         step_optimizers([m.policy.optimizer for m in models])
         td = (current - target).detach().abs().cpu().numpy().reshape(len(models), -1)
         loss_values = losses.detach().tolist()

@@ -73,6 +73,19 @@ def stack_key(signature: Signature) -> Signature:
     return tuple(key)
 
 
+def _padded_to(t: th.Tensor, size: int | None, dim: int) -> th.Tensor:
+    """``t`` with zeros appended along ``dim`` up to ``size`` (None or already that size: ``t``)."""
+    missing = 0 if size is None else size - t.shape[dim]
+    if not missing:
+        return t
+    return F.pad(t, [0, 0] * (t.dim() - 1 - dim % t.dim()) + [0, missing])  # F.pad lists the last axis first
+
+
+def padded_stack(tensors: Sequence[th.Tensor], size: int | None = None) -> th.Tensor:
+    """Tensors ``(..., w_g)`` stacked as ``(G, ..., size)``, zeros after each one's own ``w_g``."""
+    return th.stack([_padded_to(t, size, -1) for t in tensors])
+
+
 def stack_parameters(
     q_nets: Sequence[th.nn.Module], requires_grad: bool = False, inputs: int | None = None, outputs: int | None = None
 ) -> list[tuple[th.Tensor, th.Tensor]]:
@@ -93,13 +106,12 @@ def stack_parameters(
     stacked = []
     for k in range(last + 1):
         weights = [layers[k][0].detach() for layers in per_net]
-        biases = [layers[k][1].detach() for layers in per_net]
-        if k == 0 and inputs is not None:
-            weights = [F.pad(w, (0, inputs - w.shape[1])) for w in weights]
-        if k == last and outputs is not None:
-            weights = [F.pad(w, (0, 0, 0, outputs - w.shape[0])) for w in weights]
-            biases = [F.pad(b, (0, outputs - b.shape[0])) for b in biases]
-        stacked.append((th.stack(weights).requires_grad_(requires_grad), th.stack(biases).requires_grad_(requires_grad)))
+        if k == 0:
+            weights = [_padded_to(w, inputs, -1) for w in weights]
+        if k == last:
+            weights = [_padded_to(w, outputs, -2) for w in weights]
+        biases = padded_stack([layers[k][1].detach() for layers in per_net], outputs if k == last else None)
+        stacked.append((th.stack(weights).requires_grad_(requires_grad), biases.requires_grad_(requires_grad)))
     return stacked
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.plan import Plan
 from sb3_tsc.reproduce.resco import ROOT, TESTS, controller_key, test_key, train_key
-from sb3_tsc.reproduce.resco_search import ROOT as SEARCH_ROOT
+from sb3_tsc.reproduce.resco_search import chosen_candidate
 from sb3_tsc.reproduce.specs import Scale
 from sb3_tsc.reproduce.tables import REFERENCE, ci95, load_summaries, markdown_table, read_episodes_csv, write_csv
 
@@ -271,7 +271,7 @@ def report_resco(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         return []
     refs = published()
     root = Path(root)
-    chosen = _json(root / SEARCH_ROOT / "chosen.json").get("candidate")
+    chosen = chosen_candidate(root)
     if chosen in sec.configs:  # the search's choice is the headline wherever it has been tested
         sec = replace(sec, configs=(chosen, *(c for c in sec.configs if c != chosen)))
     by_map = {m: controller_rows(root, m, sec, refs.get(m, {})) + learner_rows(root, m, sec, refs.get(m, {})) for m in sec.maps}

@@ -21,6 +21,8 @@ configuration on every map, name it in ``[resco] configs``.
 
 from __future__ import annotations
 
+import json
+
 import math
 from pathlib import Path
 from typing import Any
@@ -81,6 +83,16 @@ def candidate_scores(root: Path, sec: RescoSearchPlan) -> list[dict[str, Any]]:
         row["score"] = float(np.exp(np.mean(np.log(ratios)))) if all(math.isfinite(r) and r > 0 for r in ratios) else math.nan
         rows.append(row)
     return rows
+
+
+def chosen_candidate(root: Path) -> str | None:
+    """The configuration the search chose (``<root>/resco-search/chosen.json``); None before it has
+    chosen, or when the file cannot be read."""
+    try:
+        name = json.loads((Path(root) / ROOT / "chosen.json").read_text())["candidate"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return name if isinstance(name, str) else None
 
 
 def report_resco_search(root: Path, scale: Scale, plan: Plan) -> list[Path]:
