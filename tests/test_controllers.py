@@ -400,7 +400,9 @@ def test_edge_max_pressure_decides_on_the_grid_as_before():
 
     if version("eclipse-sumo") != "1.28.0":
         pytest.skip("the pinned decisions were recorded with eclipse-sumo 1.28.0")
-    env = make_env(ScenarioConfig(demand="test"), EnvConfig(episode_s=1800.0, warmup_s=300.0, seed=0), tripinfo=False)
+    # recorded at the grid's earlier demand level and drop limit, named here
+    scenario = ScenarioConfig(demand="test", reading="per_origin", demand_scale=2.0)
+    env = make_env(scenario, EnvConfig(episode_s=1800.0, warmup_s=300.0, seed=0, max_depart_delay_s=120.0), tripinfo=False)
     mp = MaxPressure()
     try:
         env.reset(seed=0)

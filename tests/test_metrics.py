@@ -1,4 +1,4 @@
-"""Episode metrics, trip-level delay, atomic writes and comparison tables (no SUMO needed).
+"""Episode metrics, atomic writes and comparison tables (no SUMO needed).
 
 Every expected number is worked out by hand from the crafted inputs below.
 """
@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from sb3_tsc.metrics import EpisodeRecorder, atomic_write_text, trip_statistics, write_json
+from sb3_tsc.metrics import EpisodeRecorder, atomic_write_text, write_json
 from sb3_tsc.report import comparison_csv, comparison_markdown, comparison_text
 
 NAN = float("nan")
@@ -18,24 +18,24 @@ NAN = float("nan")
 # three control steps of a one-intersection network 'A'
 ROWS = [
     {
-        "time_s": 600.0, "avg_delay_s": 10.0, "queue_veh": 4.0, "fuel_ml_s": 1.5, "in_network": 20,
+        "time_s": 600.0, "avg_delay_s": 10.0, "avg_delay_incl_entering_s": 14.0, "queue_veh": 4.0, "fuel_ml_s": 1.5, "in_network": 20,
         "loaded": 30, "departed": 25, "arrived": 5, "backlog": 5, "dropped": 0, "teleports": 0,
         "A_delay_s": 8.0, "A_queue_veh": 2.0,
     },
     {
-        "time_s": 1200.0, "avg_delay_s": 20.0, "queue_veh": 6.0, "fuel_ml_s": 2.5, "in_network": 30,
+        "time_s": 1200.0, "avg_delay_s": 20.0, "avg_delay_incl_entering_s": 28.0, "queue_veh": 6.0, "fuel_ml_s": 2.5, "in_network": 30,
         "loaded": 60, "departed": 50, "arrived": 20, "backlog": 10, "dropped": 1, "teleports": 0,
         "A_delay_s": NAN, "A_queue_veh": 3.0,
     },
     {
-        "time_s": 1800.0, "avg_delay_s": 36.0, "queue_veh": 11.0, "fuel_ml_s": 3.5, "in_network": 25,
+        "time_s": 1800.0, "avg_delay_s": 36.0, "avg_delay_incl_entering_s": 45.0, "queue_veh": 11.0, "fuel_ml_s": 3.5, "in_network": 25,
         "loaded": 90, "departed": 70, "arrived": 45, "backlog": 18, "dropped": 2, "teleports": 1,
         "A_delay_s": 12.0, "A_queue_veh": 7.0,
     },
 ]  # fmt: skip
 
 HEADER = (
-    "time_s,avg_delay_s,queue_veh,fuel_ml_s,in_network,loaded,departed,arrived,backlog,dropped,teleports,"
+    "time_s,avg_delay_s,avg_delay_incl_entering_s,queue_veh,fuel_ml_s,in_network,loaded,departed,arrived,backlog,dropped,teleports,"
     "A_delay_s,A_queue_veh"
 )
 
@@ -54,6 +54,7 @@ def recorder():
 def test_summary_means_by_hand(recorder):
     s = recorder.summary()
     assert s["mean_avg_delay_s"] == pytest.approx(22.0)  # (10 + 20 + 36) / 3
+    assert s["mean_avg_delay_incl_entering_s"] == pytest.approx(29.0)  # (14 + 28 + 45) / 3
     assert s["mean_queue_veh"] == pytest.approx(7.0)  # (4 + 6 + 11) / 3
     assert s["mean_fuel_ml_s"] == pytest.approx(2.5)  # (1.5 + 2.5 + 3.5) / 3
     assert s["mean_in_network"] == pytest.approx(25.0)  # (20 + 30 + 25) / 3
@@ -118,7 +119,7 @@ def test_missing_metric_is_recorded_as_nan():
 def test_columns_are_the_documented_ones_in_order():
     rec = EpisodeRecorder(["A", "B"])
     assert rec.columns == [
-        "time_s", "avg_delay_s", "queue_veh", "fuel_ml_s", "in_network", "loaded", "departed",
+        "time_s", "avg_delay_s", "avg_delay_incl_entering_s", "queue_veh", "fuel_ml_s", "in_network", "loaded", "departed",
         "arrived", "backlog", "dropped", "teleports",
         "A_delay_s", "A_queue_veh", "B_delay_s", "B_queue_veh",
     ]  # fmt: skip
@@ -140,79 +141,6 @@ def test_write_csv_header_and_nan_as_empty_cell(recorder, tmp_path):
     assert float(rows[2]["fuel_ml_s"]) == 3.5
     assert float(rows[2]["arrived"]) == 45.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.csv"]
-
-
-# -- trip_statistics -----------------------------------------------------------------------------
-
-TRIPINFO = """<?xml version="1.0" encoding="UTF-8"?>
-<tripinfos>
-    <tripinfo id="a" depart="10.00" departDelay="5.00" arrival="100.00" duration="90.00" timeLoss="20.00">
-        <emissions fuel_abs="1234.5"/>
-    </tripinfo>
-    <tripinfo id="b" depart="20.00" departDelay="15.00" arrival="200.00" duration="180.00" timeLoss="30.00"/>
-    <tripinfo id="c" depart="50.00" departDelay="1.00" arrival="-1.00" duration="150.00" timeLoss="40.00"/>
-    <tripinfo id="d" depart="-1" departDelay="61.00" arrival="-1.00" duration="-1" timeLoss="7.00"/>
-</tripinfos>
-"""
-
-
-def test_trip_statistics_by_hand(tmp_path):
-    path = tmp_path / "tripinfo.xml"
-    path.write_text(TRIPINFO)
-    t = trip_statistics(path, dropped=3, max_depart_delay_s=120)
-    # arrived a: 20 + 5 = 25, b: 30 + 15 = 45 -> mean 35
-    assert t["trip_delay_arrived_s"] == pytest.approx(35.0)
-    # 25 + 45 (arrived) + 41 (unfinished c: 40 + 1) + 61 (waiting d: departDelay only) + 3 * 120 (dropped)
-    # = 532 over 2 + 1 + 1 + 3 = 7 vehicles
-    assert t["trip_delay_s"] == pytest.approx(76.0)
-    assert t["trips_arrived"] == 2
-    assert t["trips_unfinished"] == 1
-    assert t["trips_waiting_to_enter"] == 1
-    assert t["trips_dropped"] == 3
-    assert set(t) == {
-        "trip_delay_s",
-        "trip_delay_arrived_s",
-        "trips_arrived",
-        "trips_unfinished",
-        "trips_waiting_to_enter",
-        "trips_dropped",
-    }
-
-
-def test_trip_statistics_reads_gzipped_tripinfo(tmp_path):
-    import gzip
-
-    path = tmp_path / "tripinfo.xml.gz"
-    with gzip.open(path, "wt") as f:
-        f.write(TRIPINFO)
-    t = trip_statistics(path, dropped=3, max_depart_delay_s=120)
-    assert t["trip_delay_s"] == pytest.approx(76.0)  # same 532 / 7 as the plain file
-    assert t["trip_delay_arrived_s"] == pytest.approx(35.0)
-    assert (t["trips_arrived"], t["trips_unfinished"], t["trips_waiting_to_enter"]) == (2, 1, 1)
-
-
-def test_a_missing_unreadable_or_incomplete_trip_output_is_an_error(tmp_path):
-    from sb3_tsc.errors import OutputError
-
-    with pytest.raises(OutputError, match="is missing"):
-        trip_statistics(tmp_path / "does_not_exist.xml", dropped=2, max_depart_delay_s=120)
-    truncated = tmp_path / "truncated.xml"
-    truncated.write_text(TRIPINFO[: len(TRIPINFO) // 2])
-    with pytest.raises(OutputError, match="cannot be read"):
-        trip_statistics(truncated, dropped=0, max_depart_delay_s=120)
-    complete = tmp_path / "tripinfo.xml"
-    complete.write_text(TRIPINFO)
-    assert trip_statistics(complete, dropped=0, max_depart_delay_s=120, arrived=2)["trips_arrived"] == 2
-    with pytest.raises(OutputError, match="lists 2 arrived trips but SUMO counted 6359"):
-        trip_statistics(complete, dropped=0, max_depart_delay_s=120, arrived=6359)
-
-
-def test_trip_statistics_nothing_at_all_is_nan(tmp_path):
-    empty = tmp_path / "empty.xml"
-    empty.write_text("<tripinfos/>\n")
-    t = trip_statistics(empty, dropped=0, max_depart_delay_s=120)
-    assert math.isnan(t["trip_delay_s"])
-    assert math.isnan(t["trip_delay_arrived_s"])
 
 
 # -- atomic writes -------------------------------------------------------------------------------

@@ -364,10 +364,11 @@ def test_legacy_checkpoints_convert_once(tmp_path, training):
 
 @pytest.mark.parametrize(
     "run,trip_delay_s,throughput",
-    [("literal/short_training/idql/train", 142.41273131672597, 3996.0), ("sim_to_real/seed0/training/sim", 114.69297153024908, 5216.0)],
+    [("literal/short_training/idql/train", 166.62714412811386, 3996.0), ("sim_to_real/seed0/training/sim", 119.4709964412811, 5216.0)],
 )
 def test_committed_checkpoints_evaluate_as_before(tmp_path, run, trip_delay_s, throughput):
-    """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them."""
+    """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them (the
+    runs' 120 s drop limit; each dropped vehicle charged its wait to the episode's end)."""
     summary = evaluate(checkpoint_config(ROOT / "results" / run, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
     assert summary["trip_delay_s"] == pytest.approx(trip_delay_s, rel=1e-12) and summary["throughput_veh_h"] == throughput
 

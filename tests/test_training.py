@@ -164,6 +164,8 @@ def test_training_gives_the_pinned_rows_and_weights(tmp_path, quick_config):
     legacy_text = text.replace("max_grad_norm = inf", "max_grad_norm = 10.0").replace('dropout_at = "input"', 'dropout_at = "hidden"')
     legacy_text = legacy_text.replace('train_demand = "train"', 'train_demand = "train-literal"')
     legacy_text = legacy_text.replace('decisions = "choice_points"', 'decisions = "every_step"\nbatched_updates = false')
+    # the rows were recorded with a 120 s drop limit
+    legacy_text = legacy_text.replace("# max_depart_delay_s: unset", "max_depart_delay_s = 120.0\n# unset")
     assert "pipelined = false" in legacy_text  # in this process, acting after learning, as then
     legacy.write_text(legacy_text)
     run = tmp_path / "run"

@@ -27,12 +27,14 @@ def scenarios(folder: Path) -> dict:
     from sb3_tsc.scenario import FileScenario
     from sb3_tsc.scenario.generated import generate_network, random_trips
 
-    out = {"grid-max-pressure": (ScenarioConfig(demand="test"), EnvConfig(episode_s=900.0, warmup_s=300.0, seed=3), "max-pressure")}
+    # recorded at the grid's earlier demand level and with a 120 s drop limit: those runs name them
+    grid = ScenarioConfig(demand="test", reading="per_origin", demand_scale=2.0)
+    out = {"grid-max-pressure": (grid, EnvConfig(episode_s=900.0, warmup_s=300.0, seed=3, max_depart_delay_s=120.0), "max-pressure")}
     for name, options, period in (("spider", SPIDER, 1.0), ("random", RANDOM, 1.5)):
         net = generate_network(folder / f"{name}.net.xml", options)
         trips = random_trips(net, folder / f"{name}.rou.xml", 900.0, period, seed=1)
         for controller in ("max-pressure", "random"):
-            out[f"{name}-{controller}"] = (FileScenario(net_file=net, route_files=[trips]), EnvConfig(episode_s=900.0, warmup_s=200.0, seed=4), controller)
+            out[f"{name}-{controller}"] = (FileScenario(net_file=net, route_files=[trips]), EnvConfig(episode_s=900.0, warmup_s=200.0, seed=4, max_depart_delay_s=120.0), controller)
     return out
 
 
@@ -51,7 +53,8 @@ def record(scenario, config, controller_name: str, work_dir: Path) -> dict[str, 
             obs, rewards, *_ = env.step(controller.act(env))
             rows["obs"].append(np.concatenate([obs[a] for a in agents]).astype(np.float64))
             rows["reward"].append([rewards[a] for a in agents])
-            rows["metrics"].append([env.step_metrics[k] for k in sorted(env.step_metrics)])
+            # without a trip output the env does not read the entering vehicles' waits (NaN)
+            rows["metrics"].append([env.step_metrics[k] for k in sorted(env.step_metrics) if k != "avg_delay_incl_entering_s"])
             rows["edges"].append([env.edge_queues[e] for e in sorted(env.edge_queues)])
             edges = sorted({e for s in env.lights.values() for e in s.incoming_edges})
             rows["turns"].append([share for e in edges for _m, share in sorted(env.turn_proportions(e).items())])

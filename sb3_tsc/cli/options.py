@@ -102,7 +102,7 @@ def add_scenario_args(p: argparse.ArgumentParser) -> None:
     t.add_argument("--control-step-s", type=float, help=f"(default {TIMING.control_step_s:g})")
     t.add_argument(
         "--max-depart-delay-s",
-        help=f"drop (and count) vehicles that cannot enter within this many s; 'none' keeps them all (default {ENV.max_depart_delay_s:g})",
+        help=f"drop (and charge to the episode's end) vehicles that cannot enter within this many s; 'none' keeps them all waiting (default none)",
     )
     t.add_argument("--backend", help=f"libsumo or traci (default {ENV.backend})")
     t.add_argument("--gui", action="store_true", help="watch in sumo-gui (uses traci)")

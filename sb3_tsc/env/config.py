@@ -42,10 +42,11 @@ class EnvConfig:
         Length plus standstill gap used to turn counts into occupancy and queue ratios
         (thesis: 5 + 2 = 7 m).
     max_depart_delay_s:
-        A vehicle that cannot enter the network within this many seconds of its departure time
-        is dropped and counted (SUMO's ``--max-depart-delay``). Keeps the insertion backlog, and so
-        the simulation cost, bounded when the demand exceeds what the entrances take. ``None``
-        keeps every vehicle waiting, at a cost that grows with the backlog.
+        ``None`` (default, SUMO's own): every vehicle waits to enter for as long as it takes, and
+        the trip delay charges it that wait. A number drops a vehicle that cannot enter within
+        this many seconds of its departure time (SUMO's ``--max-depart-delay``), which bounds the
+        insertion backlog and so the simulation cost; a dropped vehicle is still charged its wait
+        up to the episode's end, so dropping never makes a controller look better.
     time_to_teleport_s:
         SUMO's jam teleport time; ``-1`` (default) disables teleports so that no vehicle skips a
         queue. Teleports are counted either way.
@@ -83,7 +84,7 @@ class EnvConfig:
     warmup_controller: str = "max-pressure"
     detection_range_m: float = 150.0
     vehicle_footprint_m: float = 7.0
-    max_depart_delay_s: float | None = 120.0
+    max_depart_delay_s: float | None = None
     time_to_teleport_s: float = -1.0
     fuel_density_g_per_l: float = 745.0
     backend: str = "libsumo"

@@ -98,6 +98,7 @@ class TrafficSignalEnv(ParallelEnv):
         # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
         self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
+        self.probe.measure_entering = tripinfo  # recorded episodes report delay with the entering vehicles
         self.observation = make_observation(self.config.observation, self)
         self.reward = make_reward(self.config.reward, self)
         # imperfect detectors (None: the readings are the probe's, exactly)

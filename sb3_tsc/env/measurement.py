@@ -46,6 +46,9 @@ class Snapshot:
     running: int
     waiting_to_enter: int
     teleports: int
+    entering_wait_s: float = math.nan
+    """Sum of the waits so far of the vehicles waiting to enter (NaN: not read, see
+    ``NetworkProbe.measure_entering``)."""
 
 
 class NetworkProbe:
@@ -81,6 +84,9 @@ class NetworkProbe:
             for up, start in segments:
                 zones.setdefault(up, []).append((self.index[lane], start))
         self.zones_of_lane = {lane: tuple(z) for lane, z in zones.items()}
+        self.measure_entering = False
+        """Also read the waits of the vehicles waiting to enter: one call per such vehicle, so only
+        recorded episodes ask for it (learning never reads it)."""
         self.api = None
         self._anchor: str | None = None
         self._start_s = 0.0
@@ -138,6 +144,9 @@ class NetworkProbe:
                     if halts:
                         halted.append(k)
         stat = api.simulation.getParameter
+        entering_wait_s = math.nan
+        if self.measure_entering:  # a waiting vehicle's depart delay is its wait so far
+            entering_wait_s = float(sum(map(api.vehicle.getDepartDelay, api.simulation.getPendingVehicles())))
         return Snapshot(
             time_s=api.simulation.getTime(),
             lane_count=np.fromiter(map(len, ids), np.float64, n),
@@ -150,4 +159,5 @@ class NetworkProbe:
             running=int(stat("", "stats.vehicles.running")),
             waiting_to_enter=int(stat("", "stats.vehicles.waiting")),
             teleports=int(stat("", "stats.teleports.total")),
+            entering_wait_s=entering_wait_s,
         )

@@ -6,6 +6,7 @@ Sums over lanes are one matrix product per reading (0/1 weights on whole counts:
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -51,6 +52,7 @@ class NetworkMetrics:
         network = {
             "time_s": truth.time_s,
             "avg_delay_s": float(sum(acc.values()) / n_net) if n_net else 0.0,
+            "avg_delay_incl_entering_s": delay_incl_entering_s(acc, truth.entering_wait_s, truth.waiting_to_enter),
             "queue_veh": float(sum(agent_queues)),
             # SUMO reports mg/s; g/l equals mg/ml
             "fuel_ml_s": truth.fuel_mg_s / self.fuel_density_g_per_l,
@@ -68,3 +70,22 @@ class NetworkMetrics:
             network[delay_key] = delay
             network[queue_key] = queue
         return network
+
+
+def delay_incl_entering_s(accumulated_wait_s: dict[str, float], entering_wait_s: float, waiting_to_enter: int) -> float:
+    """Mean delay over the vehicles in the network (their accumulated waiting) and those waiting
+    to enter (their wait so far); NaN when the entering vehicles' waits were not read.
+
+    Parameters
+    ----------
+    accumulated_wait_s:
+        Vehicle in the network -> its accumulated waiting time.
+    entering_wait_s:
+        Sum of the waits so far of the vehicles waiting to enter.
+    waiting_to_enter:
+        How many vehicles wait to enter.
+    """
+    if math.isnan(entering_wait_s):
+        return math.nan
+    n = len(accumulated_wait_s) + waiting_to_enter
+    return float((sum(accumulated_wait_s.values()) + entering_wait_s) / n) if n else 0.0

@@ -14,7 +14,8 @@ from typing import Any, Callable
 from sb3_tsc import __version__
 from sb3_tsc.controllers import make_controller as make_named_controller
 from sb3_tsc.errors import ConfigError, OutputError
-from sb3_tsc.metrics import EpisodeRecorder, correct_drops, trip_statistics, write_json
+from sb3_tsc.metrics import EpisodeRecorder, write_json
+from sb3_tsc.trips import correct_drops, dropped_due_times, trip_statistics
 from sb3_tsc.runner.config import TrainConfig
 from sb3_tsc.runner.eval_config import EvalConfig
 from sb3_tsc.runner.envs import EnvFactory
@@ -89,7 +90,8 @@ def run_episode(
     correct_drops(recorder.rows, base.sumo_summary_file)
     recorder.write_csv(out / "metrics.csv")
     last = recorder.rows[-1]
-    trips = trip_statistics(base.tripinfo_file, last["dropped"], base.config.max_depart_delay_s, arrived=int(last["arrived"]))
+    dropped_due_s = dropped_due_times(base.sumo_summary_file, base.config.max_depart_delay_s)
+    trips = trip_statistics(base.tripinfo_file, last["time_s"], dropped_due_s, arrived=int(last["arrived"]))
     summary = {"controller": label, **recorder.summary(trips, begin_s=base.begin_s)}
     write_json(out / "summary.json", summary)
     return summary
