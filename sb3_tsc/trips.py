@@ -115,26 +115,7 @@ def trip_statistics(
     Raises :class:`~sb3_tsc.errors.OutputError` when the file is missing, unreadable or incomplete:
     a trip delay from part of the trips would be a wrong number.
     """
-    sums = {"arrived": 0.0, "unfinished": 0.0, "waiting": 0.0}
-    counts = {"arrived": 0, "unfinished": 0, "waiting": 0}
-    over_limit = 0
-    if not Path(tripinfo_file).is_file():
-        raise OutputError(f"SUMO's trip output '{tripinfo_file}' is missing, so the trip delay cannot be computed; run the episode again and leave its sumo/ folder alone while it runs")
-    try:
-        with _open(tripinfo_file) as stream:
-            for elem in list_tripinfos(stream):
-                depart_delay = float(elem.get("departDelay", 0.0))
-                if float(elem.get("depart", -1)) < 0:  # still waiting to enter: its wait so far
-                    kind, charge = "waiting", depart_delay
-                else:
-                    kind = "arrived" if float(elem.get("arrival", -1)) >= 0 else "unfinished"
-                    charge = float(elem.get("timeLoss", 0.0)) + depart_delay
-                sums[kind] += charge
-                counts[kind] += 1
-                over_limit += depart_delay > entry_wait_limit_s
-                elem.clear()
-    except (OSError, EOFError, ET.ParseError, ValueError) as exc:
-        raise OutputError(f"SUMO's trip output '{tripinfo_file}' cannot be read ({' '.join(str(exc).split())}); run the episode again") from None
+    sums, counts, over_limit = _charges(Path(tripinfo_file), entry_wait_limit_s)
     if arrived is not None and counts["arrived"] != int(arrived):
         raise OutputError(
             f"SUMO's trip output '{tripinfo_file}' lists {counts['arrived']} arrived trips but SUMO counted {int(arrived)}; "
@@ -155,3 +136,29 @@ def trip_statistics(
         "trips_dropped": len(dropped_waits),
         "entry_wait_over_limit_share": over_limit / total_n if total_n else nan,
     }
+
+
+def _charges(tripinfo_file: Path, entry_wait_limit_s: float) -> tuple[dict[str, float], dict[str, int], int]:
+    """Summed charges and counts of the arrived, unfinished and still waiting trips of a trip
+    output, and how many waited longer than ``entry_wait_limit_s`` to enter."""
+    sums = {"arrived": 0.0, "unfinished": 0.0, "waiting": 0.0}
+    counts = {"arrived": 0, "unfinished": 0, "waiting": 0}
+    over_limit = 0
+    if not tripinfo_file.is_file():
+        raise OutputError(f"SUMO's trip output '{tripinfo_file}' is missing, so the trip delay cannot be computed; run the episode again and leave its sumo/ folder alone while it runs")
+    try:
+        with _open(tripinfo_file) as stream:
+            for elem in list_tripinfos(stream):
+                depart_delay = float(elem.get("departDelay", 0.0))
+                if float(elem.get("depart", -1)) < 0:  # still waiting to enter: its wait so far
+                    kind, charge = "waiting", depart_delay
+                else:
+                    kind = "arrived" if float(elem.get("arrival", -1)) >= 0 else "unfinished"
+                    charge = float(elem.get("timeLoss", 0.0)) + depart_delay
+                sums[kind] += charge
+                counts[kind] += 1
+                over_limit += depart_delay > entry_wait_limit_s
+                elem.clear()
+    except (OSError, EOFError, ET.ParseError, ValueError) as exc:
+        raise OutputError(f"SUMO's trip output '{tripinfo_file}' cannot be read ({' '.join(str(exc).split())}); run the episode again") from None
+    return sums, counts, over_limit
