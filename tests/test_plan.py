@@ -38,7 +38,7 @@ def write_plan(folder: Path, text: str) -> Path:
 
 # (plan text, what the one-line message must say)
 BAD_PLANS = {
-    "unknown key in [scales.quick]": (edited(r"^seeds = \[0\]$", "seeds = [0]\nepisodes = 3"), "unknown [scales.quick] setting(s) episodes; valid: eval_episode_s, seeds, train_episode_s, train_episodes"),
+    "unknown key in [scales.quick]": (edited(r"^seeds = \[0\]$", "seeds = [0]\nepisodes = 3"), "unknown [scales.quick] setting(s) episodes; valid: eval_episode_s, seeds, test_seeds, train_episode_s, train_episodes"),
     "quoted number": (edited(r"^train_episode_s = 600.0$", 'train_episode_s = "600"'), '[scales.quick] train_episode_s = "600" is text, not a number; write e.g. train_episode_s = 600.0'),
     "no training episodes": (edited(r"^train_episodes = 2$", "train_episodes = 0"), "[scales.quick] train_episodes = 0 is below 1; write e.g. train_episodes = 2"),
     "negative seed": (edited(r"^seeds = \[0\]$", "seeds = [-1]"), "[scales.quick] seeds = [-1]: -1 is below 0; write e.g. seeds = [0, 1, 2]"),
@@ -58,7 +58,7 @@ MORE_BAD_PLANS = {
     "seed choice": (edited(r'^(\[tsne\].*\nconfigs = \["tuned"\]\n)seeds = "first"', '\\1seeds = "some"'), '[tsne] seeds = "some" is not a choice of the scale\'s seeds'),
     "unknown scheme": (edited(r'^schemes = \["idql", "s2rl", "s2r2l"\]', 'schemes = ["idql", "s2rll"]'), '[training] schemes = ["idql", "s2rll"]: "s2rll" is not a known scheme'),
     "negative self weight": (edited(r"^self_weights = \[0.0,", "self_weights = [-1.0,"), "[weights] self_weights = [-1.0,"),
-    "repeated seed": (edited(r"^seeds = \[0, 1, 2\]", "seeds = [0, 1, 1]"), "[scales.reduced] seeds = [0, 1, 1] repeats 1; give each seed once"),
+    "repeated seed": (edited(r"^seeds = \[0, 1, 2, 3, 4\]", "seeds = [0, 1, 1, 3, 4]"), "[scales.reduced] seeds = [0, 1, 1, 3, 4] repeats 1; give each seed once"),
     "bool for a count": (edited(r"^train_episodes = 2$", "train_episodes = true"), "[scales.quick] train_episodes = true is not a whole number"),
     "zero max green": (edited(r"^max_green_s = \[30.0,", "max_green_s = [0.0,"), "[sensitivity] max_green_s = [0.0, 40.0, 50.0, 60.0]: 0.0 is not above 0"),
     "unknown reading": (edited(r'^reading = "per_origin"', 'reading = "per_lane"'), '[scenario] reading = "per_lane" is unknown; choose one of per_pair, per_origin'),
@@ -112,7 +112,7 @@ def test_an_unknown_scale_names_the_known_ones(tmp_path):
 
 def test_the_plan_is_typed_and_frozen():
     plan = load_plan(PLAN)
-    assert isinstance(plan, Plan) and plan.scales["quick"] == Scale("quick", 600.0, 2, 600.0, (0,))
+    assert isinstance(plan, Plan) and plan.scales["quick"] == Scale("quick", 600.0, 2, 600.0, (0,), (7001,))
     assert plan.testing.schemes == ("idql", "s2rl", "s2r2l") and plan.sensitivity.max_green_s == (30.0, 40.0, 50.0, 60.0)
     assert plan.sim2real.train_episodes_at(plan.scale("reduced")) == 24 and plan.calibration.episode_s_at(plan.scale("quick")) == 600.0
     assert plan.search.space["learner.train_freq"] == (2, 4, 8) and plan.networks.nets["spider"].trip_period_s == 0.6
@@ -189,7 +189,7 @@ def test_a_finished_run_under_another_plan_is_refused_and_the_same_plan_skips_it
     with pytest.raises(ConfigError) as err:
         check_folders(plan_runs(["testing"], new.scale("quick"), new), out, CONFIGS)
     assert str(err.value) == (
-        f"run 'testing/controllers/max-pressure/seed0' in '{out}' was made with seconds = 600.0, but the plan now gives 700.0; "
+        f"run 'testing/controllers/max-pressure/seed7001' in '{out}' was made with seconds = 600.0, but the plan now gives 700.0; "
         "restore the plan's value, or choose another --out"
     )
 

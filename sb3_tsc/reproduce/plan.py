@@ -4,6 +4,10 @@
 reads the grid's demand (``[scenario]``), and one table per experiment. Every key and value is
 checked as the training configurations are (an unknown key, a quoted number, a negative seed,
 an unknown controller are refused in one line), so a bad plan stops before any run starts.
+
+Test seeds are kept apart: a scale's ``test_seeds`` may not be a seed the plan uses for anything
+else (a training, a training's validation, the search, the calibration, the benchmark maps), so
+no choice is ever made on a test episode.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from sb3_tsc.reproduce.sections import (
     TsnePlan,
     WeightsPlan,
 )
-from sb3_tsc.reproduce.specs import Scale
+from sb3_tsc.reproduce.specs import Scale, fresh_seeds, validation_seed
 from sb3_tsc.scenario import TEST_SCHEDULE
 from sb3_tsc.scenario.demand import READINGS
 
@@ -150,6 +154,9 @@ class Plan:
             unknown = sorted(set(value) - set(self.scales)) if isinstance(value, Mapping) else []
             if unknown:
                 raise ConfigError(f"{where} {key} names scale(s) {', '.join(unknown)} the plan does not have; use {', '.join(self.scales)}")
+        used = seeds_in_use(self)
+        for scale in self.scales.values():
+            check_test_seeds(scale, used)
 
     def _per_scale_settings(self) -> list[tuple[str, str, Any]]:
         found = []
@@ -180,6 +187,85 @@ class Plan:
         """The same plan with every run on your own files instead of the built-in grid."""
         return replace(self, scenario=ScenarioPlan(net=net, routes=tuple(routes), sumocfg=sumocfg))
 
+    def at_demand(self, reading: str | None = None, demand_scale: float | None = None) -> "Plan":
+        """The same plan with the grid's schedules read otherwise (``None`` keeps the plan's value).
+
+        Parameters
+        ----------
+        reading:
+            ``per_pair`` or ``per_origin``.
+        demand_scale:
+            The factor on the schedules (e.g. the calibration's light level).
+        """
+        if reading is None and demand_scale is None:
+            return self
+        if self.scenario.uses_files:
+            raise ConfigError("a demand reading or scale applies to the built-in grid, not to your own files; drop it, or drop --net/--sumocfg")
+        reading = reading if reading is not None else self.scenario.reading
+        demand_scale = demand_scale if demand_scale is not None else self.scenario.demand_scale
+        return replace(self, scenario=ScenarioPlan(reading=reading, demand_scale=demand_scale))
+
+
+def seeds_in_use(plan: Plan) -> dict[int, str]:
+    """Every seed ``plan`` uses for something other than a test episode -> what it is (the first use named).
+
+    Parameters
+    ----------
+    plan:
+        The plan: its scales' training seeds (and their validation seeds), the search's, the
+        calibration's and the benchmark maps' seeds.
+    """
+    used: dict[int, str] = {}
+
+    def training(seed: int, owner: str) -> None:
+        used.setdefault(seed, f"a training seed of {owner}")
+        used.setdefault(validation_seed(seed), f"the validation seed of training seed {seed} of {owner}")
+
+    def others(found: Any, what: str) -> None:
+        for seed in found:
+            used.setdefault(seed, what)
+
+    for scale in plan.scales.values():
+        for seed in scale.seeds:
+            training(seed, f"[scales.{scale.name}]")
+    if plan.search is not None:  # its trials validate on validation_seeds only (validation_every = 0)
+        others(plan.search.validation_seeds, "a validation seed of [search]")
+        others(plan.search.recheck_seeds, "a recheck seed of [search]")
+        others((plan.search.train_seed + k for k in range(plan.search.trials)), "the training seed of a [search] trial")
+    if plan.calibration is not None:
+        others(plan.calibration.seeds, "a seed of [calibration]")
+    if plan.resco is not None:
+        others(plan.resco.test_seeds, "a test seed of [resco]")
+        for seed in plan.resco.train_seeds:
+            training(seed, "[resco]")
+    if plan.resco_search is not None:
+        training(plan.resco_search.train_seed, "[resco-search]")
+    return used
+
+
+def check_test_seeds(scale: Scale, used: Mapping[int, str]) -> None:
+    """Refuse test seeds of ``scale`` that are fewer than its training seeds or in ``used``.
+
+    Parameters
+    ----------
+    scale:
+        The scale whose ``test_seeds`` are checked.
+    used:
+        Seed -> what it is, of :func:`seeds_in_use`.
+    """
+    if not scale.test_seeds:
+        return  # a scale built in code without test seeds: its sections that test refuse it
+    where, listed = f"[scales.{scale.name}]", shown(list(scale.test_seeds))
+    scale.pairs()  # one test seed per training seed
+    for seed in scale.test_seeds:
+        if seed in used:
+            taken = set(used) | set(scale.test_seeds)
+            fixed = [fresh_seeds(1, taken, max(scale.test_seeds) + 1)[0] if s == seed else s for s in scale.test_seeds]
+            raise ConfigError(
+                f"{where} test_seeds = {listed}: {seed} is {used[seed]}; test on seeds no other part of the plan uses, "
+                f"e.g. test_seeds = {shown(fixed)}"
+            )
+
 
 def plan_from_dict(data: Mapping[str, Any]) -> Plan:
     """A :class:`Plan` from the tables of a plan file (unknown tables and keys are refused)."""
@@ -187,6 +273,10 @@ def plan_from_dict(data: Mapping[str, Any]) -> Plan:
     scales = data.get("scales")
     if not isinstance(scales, Mapping):
         raise ConfigError(f"scales = {shown(scales)} is not a table of scales; write one [scales.<name>] table per scale ({SEE})")
+    for name, table in scales.items():  # a plan file names its test seeds; only a scale built in code may lack them
+        if isinstance(table, Mapping) and table.get("test_seeds", []) == []:
+            missing = "test_seeds = [] is empty" if "test_seeds" in table else "has no test_seeds"
+            raise ConfigError(f"[scales.{name}] {missing}; give one SUMO seed per training seed that no other part of the plan uses, e.g. test_seeds = [7001, 7002, 7003]")
     built = {name: from_table(Scale, table, f"[scales.{name}]", name=name) for name, table in scales.items()}
     sections = {name.replace("-", "_"): from_table(cls, data[name], f"[{name}]") for name, cls in SECTIONS.items() if name in data}
     scenario = from_table(ScenarioPlan, data.get("scenario", {}), "[scenario]")

@@ -18,6 +18,7 @@ from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.calibration import report_calibration
 from sb3_tsc.reproduce.figures import CONTROLLERS, SCHEMES, SERIES, pyplot, save_figure, seed_dirs
 from sb3_tsc.reproduce.networks import report_networks
+from sb3_tsc.reproduce.paired import held_description, seed_label
 from sb3_tsc.reproduce.plan import Plan
 from sb3_tsc.reproduce.report_testing import report_testing
 from sb3_tsc.reproduce.resco_report import report_resco
@@ -25,6 +26,7 @@ from sb3_tsc.reproduce.resco_search import report_resco_search
 from sb3_tsc.reproduce.runsets import ALL_ORDER, Scale
 from sb3_tsc.reproduce.sim2real import report_sim2real
 from sb3_tsc.reproduce.tables import load_summaries, markdown_table, mean_spread, read_episodes_csv, read_metrics_csv, thesis_table, write_csv
+from sb3_tsc.reproduce.weights_table import report_weight_changes, weight_seed_dirs
 
 
 # -- training (Fig. 17) --------------------------------------------------------------------------------
@@ -36,12 +38,14 @@ def report_training(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     plt = pyplot()
     written = []
     for config in plan.training.configs if plan.training is not None else ():
-        curves = {}
+        curves: dict[str, list[dict[str, np.ndarray]]] = {}
+        held: set[str] = set()
         for scheme in SCHEMES:
-            runs = [read_episodes_csv(d / "episodes.csv") for d in seed_dirs(root / "training" / config / scheme) if (d / "episodes.csv").is_file()]
-            runs = [r for r in runs if r]
-            if runs:
-                curves[scheme] = runs
+            folders = [d for d in seed_dirs(root / "training" / config / scheme) if (d / "episodes.csv").is_file()]
+            read = {d.name: r for d in folders if (r := read_episodes_csv(d / "episodes.csv"))}
+            if read:
+                curves[scheme] = list(read.values())
+                held |= set(read)  # the training seeds the figure holds
         if not curves:
             continue
         fig, grid = plt.subplots(2, 3, figsize=(14, 8))
@@ -68,7 +72,7 @@ def report_training(root: Path, scale: Scale, plan: Plan) -> list[Path]:
             fig,
             f"Training on the train demand (config '{config}'): mean over seeds, 95 % t confidence band; "
             "below: greedy validation episodes beside the baselines on the same episodes",
-            scale.describe(),
+            held_description(scale, held, tested=False),
             root / "training" / f"fig17_training_{config}.png",
         )
         written += [path, write_csv(root / "training" / f"curves_{config}.csv", rows)]
@@ -120,12 +124,13 @@ def report_weights(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     for config in sec.configs:
         data, rows = {}, []
         for n in sec.self_weights:
-            dirs = [d / "test" for d in seed_dirs(root / "weights" / config / f"n{n:g}") if (d / "test" / "summary.json").is_file()]
+            dirs = [d / "test" for d in weight_seed_dirs(root, config, n)]
             if dirs:
                 data[n] = _weight_row(rows, dirs, {"controller": "s2r2l", "self_weight": n})
         if not data:
             continue
-        seeds = {d.name for n in data for d in seed_dirs(root / "weights" / config / f"n{n:g}")}
+        seeds = {d.name for n in data for d in weight_seed_dirs(root, config, n)}
+        described = held_description(scale, seeds)
         for controller in sec.controllers:  # the same test episodes under the baselines
             dirs = [d for d in seed_dirs(root / "testing" / "controllers" / controller) if d.name in seeds and (d / "summary.json").is_file()]
             if dirs:
@@ -141,15 +146,16 @@ def report_weights(root: Path, scale: Scale, plan: Plan) -> list[Path]:
         path = save_figure(
             fig,
             f"S2R2L with different self weights on the test demand (config '{config}'): metrics over the episode",
-            scale.describe() + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers",
+            described + "; boxes: quartiles of the per-control-step values, whiskers 1.5 IQR, no outliers",
             root / "weights" / f"fig16_weights_{config}.png",
         )
-        columns = [("controller", "controller"), ("self_weight", "n"), ("seeds", "seeds")]
+        columns = [("controller", "controller"), ("self_weight", "n"), ("seeds", "seeds"), ("test_seeds", "test seeds")]
         columns += [(f"{c}_median", f"{l} median") for c, l in SERIES]
         columns += [("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped")]
         md = root / "weights" / f"weights_{config}.md"
-        atomic_write_text(md, f"# S2R2L self weight sweep, config '{config}'\n\n{scale.describe()}\n\n" + markdown_table(rows, columns, digits=2))
+        atomic_write_text(md, f"# S2R2L self weight sweep, config '{config}'\n\n{described}\n\n" + markdown_table(rows, columns, digits=2))
         written += [path, write_csv(root / "weights" / f"weights_{config}.csv", rows), md]
+        written += report_weight_changes(root, scale, config, sec.self_weights)
     return written
 
 
@@ -158,7 +164,7 @@ def _weight_row(rows: list[dict[str, Any]], dirs: list[Path], label: dict[str, A
     series = [read_metrics_csv(d / "metrics.csv") for d in dirs]
     data = {c: np.concatenate([s[c] for s in series]) for c, _l in SERIES}
     summaries = load_summaries(dirs)
-    row = {**label, "seeds": len(dirs)}
+    row = {**label, "seeds": len(dirs), "test_seeds": seed_label(d.parent.name if d.name == "test" else d.name for d in dirs)}
     for c, _l in SERIES:
         q1, med, q3 = np.nanpercentile(data[c], [25, 50, 75])
         row[f"{c}_median"], row[f"{c}_q1"], row[f"{c}_q3"] = float(med), float(q1), float(q3)
@@ -176,16 +182,19 @@ def report_sensitivity(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     if sec is None:
         return []
     ref = thesis_table("thesis_table6_max_green.csv")
-    rows = []
+    rows, held = [], set()
     for config in sec.configs:
         for g in sec.max_green_s:
             for name, base in [("s2r2l", root / "sensitivity" / config / "s2r2l")] + [
                 (c, root / "sensitivity" / "controllers" / c) for c in sec.controllers
             ]:
-                runs = load_summaries(d / f"max_green_{g:g}" for d in seed_dirs(base))
+                done = [d for d in seed_dirs(base) if (d / f"max_green_{g:g}" / "summary.json").is_file()]
+                runs = load_summaries(d / f"max_green_{g:g}" for d in done)
                 if not runs:
                     continue
+                held |= {d.name for d in done}
                 row: dict[str, Any] = {"config": config if name == "s2r2l" else "-", "controller": name, "max_green_s": g, "seeds": len(runs)}
+                row["test_seeds"] = seed_label(d.name for d in done)
                 for key in ("mean_avg_delay_s", "mean_queue_veh", "mean_fuel_ml_s", "throughput_veh_h", "dropped"):
                     row[key] = mean_spread(r[key] for r in runs)[0]
                 t = ref.get(f"{'max_pressure' if name == 'max-pressure' else name}@{g:g}")
@@ -197,12 +206,13 @@ def report_sensitivity(root: Path, scale: Scale, plan: Plan) -> list[Path]:
                     rows.append(row)
     if not rows:
         return []
-    columns = [("config", "config"), ("controller", "controller"), ("max_green_s", "max green (s)"), ("seeds", "seeds"),
+    columns = [("config", "config"), ("controller", "controller"), ("max_green_s", "max green (s)"), ("seeds", "seeds"), ("test_seeds", "test seeds"),
                ("mean_avg_delay_s", "avg delay (s)"), ("mean_queue_veh", "queue (veh)"), ("mean_fuel_ml_s", "fuel (ml/s)"),
                ("throughput_veh_h", "throughput (veh/h)"), ("dropped", "dropped"),
                ("thesis_delay_s", "thesis delay"), ("thesis_queue_veh", "thesis queue"), ("thesis_fuel_ml_s", "thesis fuel")]
     md = root / "sensitivity" / "table6_max_green.md"
-    atomic_write_text(md, f"# Table 6: maximum green sensitivity on the test demand\n\n{scale.describe()}\n\n" + markdown_table(rows, columns))
+    head = f"# Table 6: maximum green sensitivity on the test demand\n\n{held_description(scale, held)}\n\n"
+    atomic_write_text(md, head + markdown_table(rows, columns))
     return [write_csv(root / "sensitivity" / "table6_max_green.csv", rows), md]
 
 
@@ -239,7 +249,7 @@ def report_tsne(root: Path, scale: Scale, plan: Plan) -> list[Path]:
                 save_figure(
                     fig,
                     f"t-SNE of first-layer activations of the S2R2L agents on the test demand ({config}, {seed_dir.name}), coloured by chosen stage",
-                    scale.describe(),
+                    held_description(scale, [seed_dir.name]),
                     root / "tsne" / f"fig20_tsne_{config}_{seed_dir.name}.png",
                     dpi=100,
                 )

@@ -12,23 +12,23 @@ import numpy as np
 from sb3_tsc.metrics import atomic_write_text
 from sb3_tsc.reproduce.figures import CONTROLLERS, SCHEMES, SERIES, pyplot, save_figure, seed_dirs
 from sb3_tsc.reproduce.headline import report_headline
+from sb3_tsc.reproduce.paired import held_description, seed_label
 from sb3_tsc.reproduce.plan import Plan
 from sb3_tsc.reproduce.specs import Scale
 from sb3_tsc.reproduce.tables import METRICS, ci95, intersection_table, load_summaries, markdown_table, mean_spread, read_metrics_csv, thesis_table, write_csv
 
 
+def testing_folders(root: Path, config: str) -> dict[str, list[Path]]:
+    """Controller or scheme -> its finished test runs (seed folders) for ``config``."""
+    folders = {c: seed_dirs(root / "testing" / "controllers" / c) for c in CONTROLLERS}
+    folders.update({s: seed_dirs(root / "testing" / config / s) for s in SCHEMES})
+    finished = {name: [d for d in dirs if (d / "summary.json").is_file()] for name, dirs in folders.items()}
+    return {name: dirs for name, dirs in finished.items() if dirs}
+
 
 def testing_groups(root: Path, config: str) -> dict[str, list[dict[str, Any]]]:
-    groups: dict[str, list[dict[str, Any]]] = {}
-    for c in CONTROLLERS:
-        runs = load_summaries(seed_dirs(root / "testing" / "controllers" / c))
-        if runs:
-            groups[c] = runs
-    for s in SCHEMES:
-        runs = load_summaries(seed_dirs(root / "testing" / config / s))
-        if runs:
-            groups[s] = runs
-    return groups
+    """Controller or scheme -> the summaries of its finished test runs for ``config``."""
+    return {name: load_summaries(dirs) for name, dirs in testing_folders(root, config).items()}
 
 
 def report_testing(root: Path, scale: Scale, plan: Plan, section: str = "testing") -> list[Path]:
@@ -39,12 +39,16 @@ def report_testing(root: Path, scale: Scale, plan: Plan, section: str = "testing
     summary_rows = []
     sec = getattr(plan, section)
     configs = list(sec.configs) if sec is not None else []
+    held: set[str] = set()  # the seed folders the summary holds
     for config in configs:
-        groups = testing_groups(root, config)
+        folders = testing_folders(root, config)
+        groups = {name: load_summaries(dirs) for name, dirs in folders.items()}
         if not any(s in groups for s in SCHEMES):
             continue
+        held |= {d.name for dirs in folders.values() for d in dirs}
         for name, runs in groups.items():
             row: dict[str, Any] = {"config": config if name in SCHEMES else "-", "controller": name, "seeds": len(runs)}
+            row["test_seeds"] = seed_label(d.name for d in folders[name])
             for key, _label in METRICS:
                 row[key], row[f"{key}_sd"], _n = mean_spread(r[key] for r in runs)
             if not (name in CONTROLLERS and any(r["controller"] == name for r in summary_rows)):
@@ -72,23 +76,29 @@ def report_testing(root: Path, scale: Scale, plan: Plan, section: str = "testing
             unit = "s/veh" if quantity == "delay_s" else "veh"
             head = (
                 f"# {'Table 4: intersection-level average delay' if quantity == 'delay_s' else 'Table 5: intersection-level average queue'} "
-                f"({unit}), config '{config}'\n\nMean ± 95 % CI (Student t) over {len(groups['max-pressure'])} seed(s); {scale.describe()}. "
+                f"({unit}), config '{config}'\n\nMean ± 95 % CI (Student t) over the test seeds; "
+                f"{held_description(scale, (d.name for c in cols for d in folders[c]))}. "
                 "% improvement = (MP - scheme) / MP x 100 of the means, positive = better than Max Pressure.\n\n"
             )
             md = out / f"{table}_{config}.md"
             atomic_write_text(md, head + markdown_table(shown, columns))
             written.append(md)
-        written += _figure_testing(root, config, groups, scale)
+        written += _figure_testing(root, config, folders, held_description(scale, {d.name for dirs in folders.values() for d in dirs}))
     if summary_rows:
-        written.append(write_csv(out / "summary.csv", summary_rows))
-        columns = [("config", "config"), ("controller", "controller"), ("seeds", "seeds")]
-        for key, label in METRICS:
-            columns += [(key, label), (f"{key}_sd", "sd")]
-        md = out / "summary.md"
-        atomic_write_text(md, f"# Test demand, whole episode: mean and sd over seeds\n\n{scale.describe()}\n\n" + markdown_table(summary_rows, columns))
-        written.append(md)
+        written += _write_summary(out, summary_rows, held_description(scale, held))
     written += report_headline(root, scale, configs)
     return written
+
+
+def _write_summary(out: Path, rows: list[dict[str, Any]], described: str) -> list[Path]:
+    """``summary.csv`` and ``summary.md`` of every controller's test runs; ``described``: the scale
+    and the seeds held, in words."""
+    columns = [("config", "config"), ("controller", "controller"), ("seeds", "seeds"), ("test_seeds", "test seeds")]
+    for key, label in METRICS:
+        columns += [(key, label), (f"{key}_sd", "sd")]
+    md = out / "summary.md"
+    atomic_write_text(md, f"# Test demand, whole episode: mean and sd over seeds\n\n{described}\n\n" + markdown_table(rows, columns))
+    return [write_csv(out / "summary.csv", rows), md]
 
 
 def _with_ci(row: dict[str, Any], name: str) -> str:
@@ -127,12 +137,11 @@ def _smoothed_band(folders: list[Path], column: str, window_s: float = 300.0) ->
     return t, smooth.mean(axis=0), half
 
 
-def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Scale) -> list[Path]:
+def _figure_testing(root: Path, config: str, folders: dict[str, list[Path]], described: str) -> list[Path]:
+    """Figs. 18 and 19 of ``config`` from the finished test runs in ``folders``; ``described``: the
+    scale and the seeds held, in words."""
     plt = pyplot()
     written = []
-    folders = {
-        name: seed_dirs(root / "testing" / ("controllers" if name in CONTROLLERS else config) / name) for name in groups
-    }
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     for ax, (column, label) in zip(axes, SERIES):
         for name, dirs in folders.items():
@@ -150,7 +159,7 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
         save_figure(
             fig,
             f"Test demand: three metrics over the episode (config '{config}', mean over seeds)",
-            scale.describe() + "; 300 s moving mean; bands: 95 % CI over seeds",
+            described + "; 300 s moving mean; bands: 95 % CI over seeds",
             root / "testing" / f"fig18_test_timeseries_{config}.png",
         )
     )
@@ -175,7 +184,7 @@ def _figure_testing(root: Path, config: str, groups: dict[str, list], scale: Sca
         save_figure(
             fig,
             f"Normalised metrics of S2R2L and Max Pressure on the test demand (config '{config}')",
-            scale.describe(),
+            described,
             root / "testing" / f"fig19_normalised_{config}.png",
         )
     )

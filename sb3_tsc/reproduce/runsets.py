@@ -4,6 +4,11 @@
 max greens, seeds) and the scales; :func:`plan_runs` expands them into :class:`RunSpec` items with
 a folder each under the results root. Trained models are shared: testing, sensitivity and t-SNE
 evaluate the runs of ``training/`` (and ``weights/`` trains its own S2R2L per weight).
+
+Seeds: a training's folder is named by its training seed, a test episode's by its SUMO test
+seed. The k-th training seed of a scale is tested on its k-th test seed, and every controller
+of a section runs those same test episodes, so rows pair by test seed. Validation episodes stay
+on each training's own validation seed (train demand); no test seed is used for any choice.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from sb3_tsc.reproduce.resco_plan import TEST_SEEDS
 from sb3_tsc.reproduce.resco_search import resco_search_runs
 from sb3_tsc.reproduce.sections import SchemesPlan, SensitivityPlan, TrainingPlan, TsnePlan, WeightsPlan
 from sb3_tsc.reproduce.sim2real import sim2real_runs
-from sb3_tsc.reproduce.specs import RunSpec, Scale
+from sb3_tsc.reproduce.specs import RunSpec, Scale, validation_seed
 
 __all__ = ["EXPERIMENTS", "KINDS", "Plan", "RunSpec", "Scale", "experiment_runs", "load_plan", "plan_runs", "scale_from_plan"]
 
@@ -57,14 +62,15 @@ def calibration_episode_s(scale: Scale, plan: Plan) -> float:
 
 
 def calibration_runs(scale: Scale, plan: Plan) -> list[RunSpec]:
-    """Max Pressure on the test schedule for every reading and scale of ``[calibration]``."""
+    """Max Pressure on the train schedule, on the validation seeds of ``[calibration]``, for every
+    reading and scale it names (the test demand is never used to choose)."""
     sec = plan.section("calibration")
     seconds = sec.episode_s_at(scale)
     runs = []
     for reading, factors in sec.readings.items():
         for factor in factors:
-            for seed in sec.seeds_of(scale):
-                params = {"controller": "max-pressure", "seconds": seconds, "seed": seed, "demand": "test", "reading": reading, "demand_scale": factor}
+            for seed in sec.seeds:
+                params = {"controller": "max-pressure", "seconds": seconds, "seed": seed, "demand": "train", "reading": reading, "demand_scale": factor}
                 runs.append(RunSpec(calibration_key(reading, factor, seed), "controller", params))
     return runs
 
@@ -86,28 +92,25 @@ def network_runs(scale: Scale, plan: Plan) -> list[RunSpec]:
     return runs
 
 
-def validation_seed(seed: int) -> int:
-    """The seed of the validation episodes of a training run with ``seed``."""
-    from sb3_tsc.runner.config import TrainConfig
-
-    return TrainConfig(seed=seed).validation_seed
-
-
 def training_key(config: str, scheme: str, seed: int) -> str:
     return f"training/{config}/{scheme}/seed{seed}"
+
+
+def controller_test_key(controller: str, test_seed: int) -> str:
+    return f"testing/controllers/{controller}/seed{test_seed}"
 
 
 def _weights(sec: WeightsPlan, scale: Scale, demand: dict[str, Any]) -> list[RunSpec]:
     runs = []
     for config in sec.configs:
-        for seed in sec.seeds_of(scale):
+        for seed, test_seed in sec.pairs_of(scale):
             for n in sec.self_weights:
-                base = f"weights/{config}/n{n:g}/seed{seed}"
-                runs.append(_train(config, "s2r2l", seed, scale, f"{base}/train", demand, self_weight=n))
-                runs.append(_evaluate(f"{base}/test", f"{base}/train", scale, seed, demand))
+                trained = f"weights/{config}/n{n:g}/seed{seed}/train"
+                runs.append(_train(config, "s2r2l", seed, scale, trained, demand, self_weight=n))
+                runs.append(_evaluate(f"weights/{config}/n{n:g}/seed{test_seed}/test", trained, scale, test_seed, demand))
     for controller in sec.controllers:
-        for seed in sec.seeds_of(scale):  # the test episodes of the scheme comparison, shared with it
-            runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed, demand))
+        for test_seed in sec.test_seeds_of(scale):  # the test episodes of the scheme comparison, shared with it
+            runs.append(_controller(controller_test_key(controller, test_seed), controller, scale, test_seed, demand))
     return runs
 
 
@@ -130,37 +133,37 @@ def _testing(sec: SchemesPlan, scale: Scale, demand: dict[str, Any]) -> list[Run
     runs = []
     for config in sec.configs:
         for scheme in sec.schemes:
-            for seed in sec.seeds_of(scale):
+            for seed, test_seed in sec.pairs_of(scale):
                 runs.append(_train(config, scheme, seed, scale, training_key(config, scheme, seed), demand))
-                runs.append(_evaluate(f"testing/{config}/{scheme}/seed{seed}", training_key(config, scheme, seed), scale, seed, demand))
+                runs.append(_evaluate(f"testing/{config}/{scheme}/seed{test_seed}", training_key(config, scheme, seed), scale, test_seed, demand))
     for controller in sec.controllers:
-        for seed in sec.seeds_of(scale):
-            runs.append(_controller(f"testing/controllers/{controller}/seed{seed}", controller, scale, seed, demand))
+        for test_seed in sec.test_seeds_of(scale):
+            runs.append(_controller(controller_test_key(controller, test_seed), controller, scale, test_seed, demand))
     return runs
 
 
 def _sensitivity(sec: SensitivityPlan, scale: Scale, demand: dict[str, Any]) -> list[RunSpec]:
     runs = []
     for config in sec.configs:
-        for seed in sec.seeds_of(scale):
+        for seed, test_seed in sec.pairs_of(scale):
             trained = training_key(config, "s2r2l", seed)
             runs.append(_train(config, "s2r2l", seed, scale, trained, demand))
             for g in sec.max_green_s:
-                runs.append(_evaluate(f"sensitivity/{config}/s2r2l/seed{seed}/max_green_{g:g}", trained, scale, seed, demand, max_green_s=g))
+                runs.append(_evaluate(f"sensitivity/{config}/s2r2l/seed{test_seed}/max_green_{g:g}", trained, scale, test_seed, demand, max_green_s=g))
     for controller in sec.controllers:
-        for seed in sec.seeds_of(scale):
+        for test_seed in sec.test_seeds_of(scale):
             for g in sec.max_green_s:
-                runs.append(_controller(f"sensitivity/controllers/{controller}/seed{seed}/max_green_{g:g}", controller, scale, seed, demand, max_green_s=g))
+                runs.append(_controller(f"sensitivity/controllers/{controller}/seed{test_seed}/max_green_{g:g}", controller, scale, test_seed, demand, max_green_s=g))
     return runs
 
 
 def _tsne(sec: TsnePlan, scale: Scale, demand: dict[str, Any]) -> list[RunSpec]:
     runs = []
     for config in sec.configs:
-        for seed in sec.seeds_of(scale):
+        for seed, test_seed in sec.pairs_of(scale):
             trained = training_key(config, "s2r2l", seed)
             runs.append(_train(config, "s2r2l", seed, scale, trained, demand))
-            runs.append(_evaluate(f"tsne/{config}/s2r2l/seed{seed}", trained, scale, seed, demand, record_activations=True))
+            runs.append(_evaluate(f"tsne/{config}/s2r2l/seed{test_seed}", trained, scale, test_seed, demand, record_activations=True))
     return runs
 
 

@@ -24,6 +24,7 @@ from sb3_tsc.reproduce.checks import (
     numbers_list,
     per_scale,
     seed_choice,
+    seeds,
     set_fields,
     shown,
     text,
@@ -67,7 +68,8 @@ class Section:
     Parameters
     ----------
     seeds:
-        ``all`` of the scale's seeds, or its ``first`` only.
+        ``all`` of the scale's seeds, or its ``first`` only (and, where it tests, the test
+        seed paired with each: the first test seed with the first training seed).
     """
 
     TABLE: ClassVar[str] = "[experiment]"
@@ -77,13 +79,25 @@ class Section:
         seed_choice(self.seeds, self.TABLE)
 
     def seeds_of(self, scale: Scale) -> tuple[int, ...]:
-        """The seeds of ``scale`` this experiment runs."""
+        """The training seeds of ``scale`` this experiment runs."""
         return scale.seeds[:1] if self.seeds == "first" else scale.seeds
+
+    def pairs_of(self, scale: Scale) -> tuple[tuple[int, int], ...]:
+        """(training seed, test seed) of every training seed of ``scale`` this experiment runs."""
+        return scale.pairs(first=self.seeds == "first")
+
+    def test_seeds_of(self, scale: Scale) -> tuple[int, ...]:
+        """The test seeds of ``scale`` this experiment's test episodes run on."""
+        return tuple(test for _train, test in self.pairs_of(scale))
+
+
+CALIBRATION_SEEDS = (2001, 2002)
+"""The calibration's seeds by default: the search's train-demand validation seeds."""
 
 
 @dataclass(frozen=True, kw_only=True)
-class CalibrationPlan(Section):
-    """``[calibration]``: Max Pressure on the test schedule read several ways.
+class CalibrationPlan:
+    """``[calibration]``: Max Pressure on the train schedule read several ways, on validation seeds.
 
     Parameters
     ----------
@@ -91,24 +105,39 @@ class CalibrationPlan(Section):
         Reading (``per_pair``, ``per_origin``) -> the scale factors tried with it.
     episode_s:
         Episode length, one for all scales or a table by scale (default: the scale's ``eval_episode_s``).
+    seeds:
+        The SUMO seeds of the episodes (train demand; never test seeds).
     """
 
     TABLE: ClassVar[str] = "[calibration]"
     readings: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
     episode_s: float | Mapping[str, float] = field(default_factory=dict)
+    seeds: tuple[int, ...] = CALIBRATION_SEEDS
 
     def __post_init__(self) -> None:
-        super().__post_init__()
         if not isinstance(self.readings, Mapping):
             raise ConfigError(f"[calibration] readings = {shown(self.readings)} is not a table; write e.g. readings = {{ per_origin = [1.0, 2.0] }}")
         for reading in self.readings:
             text(reading, "[calibration]", "readings", "per_origin", READINGS)
         factors = {r: numbers_list(f, "[calibration]", f"readings.{r}", [1.0, 2.0]) for r, f in self.readings.items()}
-        set_fields(self, readings=frozen(factors), episode_s=per_scale(self.episode_s, self.TABLE, "episode_s", lambda v, w, k: number(v, w, k, 20000.0)))
+        set_fields(
+            self,
+            readings=frozen(factors),
+            episode_s=per_scale(self.episode_s, self.TABLE, "episode_s", lambda v, w, k: number(v, w, k, 20000.0)),
+            seeds=seeds(self.seeds, self.TABLE, "seeds", list(CALIBRATION_SEEDS)),
+        )
 
     def episode_s_at(self, scale: Scale) -> float:
         """Episode length of the calibration runs at ``scale``."""
         return float(at_scale(self.episode_s, scale.name, self.TABLE, "episode_s", scale.eval_episode_s))
+
+    def describe(self, scale: Scale) -> str:
+        """The calibration at ``scale`` in words (its own seeds and demand, not the scale's)."""
+        settings = "; ".join(f"{r} x{', x'.join(f'{f:g}' for f in fs)}" for r, fs in self.readings.items())
+        return (
+            f"scale '{scale.name}': Max Pressure, episodes of {self.episode_s_at(scale):g} s of the train schedule on validation seeds "
+            f"[{', '.join(map(str, self.seeds))}], readings {settings}"
+        )
 
 
 @dataclass(frozen=True, kw_only=True)

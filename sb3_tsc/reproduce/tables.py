@@ -139,7 +139,10 @@ def write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
 
 def _cell(value: Any) -> Any:
     if isinstance(value, float):
-        return "" if math.isnan(value) else round(value, 4)
+        if math.isnan(value):
+            return ""
+        # small values (p-values) keep 4 significant digits rather than rounding to 0
+        return round(value, 4) if value == 0 or abs(value) >= 1e-3 else float(f"{value:.4g}")
     return value
 
 
