@@ -182,6 +182,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         )
     elif args.routes:
         raise ConfigError("--routes needs --net; give the network the routes belong to")
+    if args.reading or args.demand_scale:  # the grid's demand at another level than the plan's
+        plan = plan.at_demand(reading=args.reading, demand_scale=args.demand_scale)
     scale = scale_from_plan(plan, args.scale)
     out = Path(args.out)
     check_executor(args.executor, args.address)
@@ -202,7 +204,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         workers = "one local worker per core" if args.executor == "local" else "a Ray worker per cluster CPU"
     trains = any(run.kind == "train" for run in runs)
-    described = plan.section(on_maps[0]).describe(scale) if args.experiments == on_maps[:1] else scale.describe(training=trains)
+    if args.experiments == on_maps[:1]:
+        described = plan.section(on_maps[0]).describe(scale)
+    elif args.experiments == ["calibration"] and plan.calibration is not None:
+        described = plan.calibration.describe(scale)
+    else:
+        described = scale.describe(training=trains)
     print(f"{len(runs)} runs, {described}, {workers}, into {out}", flush=True)
     idle = never_learning(runs, out, args.configs)
     if idle:

@@ -53,6 +53,8 @@ def make_parser(configs: Path) -> argparse.ArgumentParser:
     rp.add_argument("--net", help="run every experiment on your own network (.net.xml) instead of the built-in grid; choose another --out")
     rp.add_argument("--routes", nargs="+", help="route/trip files for --net")
     rp.add_argument("--sumocfg", help="run every experiment on your own .sumocfg instead of the built-in grid; choose another --out")
+    rp.add_argument("--reading", choices=["per_pair", "per_origin"], help="read the grid's schedules this way instead of the plan's [scenario]; choose another --out")
+    rp.add_argument("--demand-scale", type=positive(float), help="scale the grid's schedules by this factor instead of the plan's [scenario]; choose another --out")
     rp.set_defaults(func=cmd_reproduce)
 
     cp = sub.add_parser("compare", help="several controllers on the same scenario, tabulated")
