@@ -483,7 +483,7 @@ def test_bad_demand_readings_are_config_errors():
 
 
 def test_the_default_schedules_are_the_calibrated_reading_and_the_literal_ones_stay_by_name(tmp_path):
-    assert (TEST_SCHEDULE.reading, TEST_SCHEDULE.scale) == (TRAIN_SCHEDULE.reading, TRAIN_SCHEDULE.scale) == ("per_origin", 2.0)
+    assert (TEST_SCHEDULE.reading, TEST_SCHEDULE.scale) == (TRAIN_SCHEDULE.reading, TRAIN_SCHEDULE.scale) == ("per_origin", 1.5)
     assert TEST_LITERAL.probabilities == TEST_SCHEDULE.probabilities and TRAIN_LITERAL.probabilities == TRAIN_SCHEDULE.probabilities
     assert (TEST_LITERAL.reading, TEST_LITERAL.scale) == ("per_pair", 1.0)
     assert schedule_by_name("test-literal") is TEST_LITERAL and schedule_by_name("train-literal") is TRAIN_LITERAL

@@ -154,8 +154,8 @@ def test_a_section_at_another_demand_level(plan, tmp_path):
     assert {(r.params["reading"], r.params["demand_scale"]) for r in runs} == {("per_origin", 0.9)}
     assert [r.key for r in runs] == [r.key for r in plan_runs(["testing"], sc, plan)]
     path = tmp_path / "plan.toml"
-    path.write_text(edited(r"^demand_scale = 2.0", "demand_scale = 0.9"))
+    path.write_text(edited(r"^demand_scale = [0-9.]+", "demand_scale = 0.9"))
     assert plan_runs(["testing"], sc, load_plan(path)) == runs
-    assert plan.at_demand() is plan and plan.at_demand(reading="per_pair").scenario.demand() == {"reading": "per_pair", "demand_scale": 2.0}
+    assert plan.at_demand() is plan and plan.at_demand(reading="per_pair").scenario.demand() == {"reading": "per_pair", "demand_scale": plan.scenario.demand_scale}
     with pytest.raises(ConfigError, match="applies to the built-in grid, not to your own files"):
         plan.on_files(sumocfg="my.sumocfg").at_demand(demand_scale=0.9)

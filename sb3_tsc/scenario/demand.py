@@ -96,12 +96,13 @@ TEST_PROBABILITIES = (0.15, 0.03, 0.25, 0.18)
 # range (one low, one medium-low, two saturating) and come in another order, so the test demand
 # stays unseen in both level and sequence.
 TRAIN_PROBABILITIES = (0.10, 0.20, 0.05, 0.22)
-# How Table 1 is read by default, chosen by the calibration study (results/calibration/): every
-# origin releases a trip with probability 2 p each second, spread over its permitted destinations.
-# Of the readings tried it is the one whose Max Pressure queue and fuel come closest to the
-# thesis's (171.8 veh and 463 ml/s against 171.4 and 403.7). Read literally (p for each of the 52
-# OD pairs), 72 % of the test demand never enters the network; that reading stays by name.
-CALIBRATED_READING = {"reading": "per_origin", "scale": 2.0}
+# How Table 1 is read by default, chosen by the calibration study (results/calibration/: Max
+# Pressure on the train schedule and validation seeds, no vehicle dropped): every origin releases a
+# trip with probability 1.5 p each second, spread over its permitted destinations. Of the readings
+# tried it is the one whose Max Pressure queue and fuel come closest to the thesis's (139.2 veh and
+# 403.0 ml/s against 171.4 and 403.7). Read literally (p for each of the 52 OD pairs), most of the
+# demand never enters the network; that reading stays by name.
+CALIBRATED_READING = {"reading": "per_origin", "scale": 1.5}
 TEST_SCHEDULE = DemandSchedule("test", TEST_PROBABILITIES, **CALIBRATED_READING)
 TRAIN_SCHEDULE = DemandSchedule("train", TRAIN_PROBABILITIES, **CALIBRATED_READING)
 TEST_LITERAL = DemandSchedule("test-literal", TEST_PROBABILITIES)
