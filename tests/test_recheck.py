@@ -143,3 +143,11 @@ def test_a_checkpoint_saved_elsewhere_is_found_under_the_folders_parents(tmp_pat
 def test_the_rerun_config_is_the_saved_one(made):
     saved = json.loads((made / "config.json").read_text())["eval"]
     assert rerun_config(made).to_dict() == EvalConfig.from_dict(saved).to_dict()
+
+
+def test_a_committed_calibration_run_rechecks_identically(tmp_path):
+    """A committed result folder, rerun by today's code from its saved settings, gives the same
+    numbers (Max Pressure, 20000 s of the light train demand: about 10 s)."""
+    folder = ROOT / "results" / "calibration" / "per_origin" / "x0.75" / "seed2001"
+    assert recorded_code(folder)["modified"] is False  # made by a committed, unmodified tree
+    assert recheck(folder, out=tmp_path / "rerun") == []
