@@ -32,7 +32,8 @@ import numpy as np
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
 from sb3_tsc.errors import ConfigError
-from sb3_tsc.metrics import atomic_write_text
+from sb3_tsc.metrics import atomic_write_text, write_json
+from sb3_tsc.reproduce.executor import code_version
 from sb3_tsc.reproduce.oneline import OneLineParser, run_command
 from sb3_tsc.runner import EnvFactory, TrainConfig, checkpoint_config, evaluate
 from sb3_tsc.wrappers import SharedRewards, weighted_reward
@@ -302,6 +303,7 @@ def main(argv: list[str] | None = None) -> int:
     def body() -> int:
         import torch
 
+        code = code_version()  # as the study starts
         for folder in args.folders:
             training_config(folder)  # every folder checked before the first episode
         torch.set_num_threads(1)  # small networks: one thread is fastest, and the cores are shared
@@ -311,6 +313,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{folder}: one greedy episode on the train demand", flush=True)
                 records.append(record_training(folder, Path(tmp) / f"episode-{k}", args.progress))
         write_report(records, args.out, command)
+        # which code made the report, as every reproduce run folder records it
+        write_json(args.out / "run.json", {"kind": "neighbours", "folders": [str(f) for f in args.folders], "code": code})
         print(f"written: {args.out / 'neighbours.csv'}, {args.out / 'neighbours.md'}")
         return 0
 
