@@ -61,7 +61,9 @@ TODAY = {
 
 @pytest.mark.parametrize("reality", [None, RealityConfig(), RealityConfig(seed=7, driver_types=3)])
 def test_identity_reality_writes_the_grid_files_of_today_byte_for_byte(tmp_path, reality):
-    for schedule, episode in ((TEST_SCHEDULE, 2000), (TRAIN_LITERAL, 600)):
+    # the test schedule at the level the files were recorded with (the default then)
+    recorded_test = DemandSchedule("test", TEST_SCHEDULE.probabilities, "per_origin", 2.0)
+    for schedule, episode in ((recorded_test, 2000), (TRAIN_LITERAL, 600)):
         path = write_demand(SMALL, schedule, episode, tmp_path / "x.rou.xml", reality=reality)
         assert hashlib.sha256(path.read_bytes()).hexdigest() == TODAY[(schedule.name, episode)]
     plain = GridScenario(spec=GridSpec(rows=1, cols=1)).materialise(tmp_path / "a", 300)

@@ -50,7 +50,7 @@ def test_sensitivity_and_testing_runs(plan):
     controllers = sorted((r.params["controller"], r.params["seed"]) for r in testing if r.kind == "controller")
     assert controllers == [(c, s) for c in ("fixed-time", "max-pressure", "max-pressure-lane", "random") for s in (7101, 7102, 7103, 7104, 7105)]
     # every run carries how it reads the demand (the calibrated default of the plan)
-    assert {(r.params["reading"], r.params["demand_scale"]) for r in testing} == {("per_origin", 2.0)}
+    assert {(r.params["reading"], r.params["demand_scale"]) for r in testing} == {("per_origin", plan.scenario.demand_scale)}
     training = experiment_runs("training", scale, plan)
     assert len([r for r in training if r.kind == "train"]) == 30
     baselines = [r for r in training if r.kind == "controller"]

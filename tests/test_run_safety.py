@@ -369,7 +369,11 @@ def test_legacy_checkpoints_convert_once(tmp_path, training):
 def test_committed_checkpoints_evaluate_as_before(tmp_path, run, trip_delay_s, throughput):
     """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them (the
     runs' 120 s drop limit; each dropped vehicle charged its wait to the episode's end)."""
-    summary = evaluate(checkpoint_config(ROOT / "results" / run, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
+    from sb3_tsc.runner import ScenarioConfig
+
+    # the literal run saved no scenario: it was recorded at the grid's earlier default level
+    scenario = ScenarioConfig(demand="test", reading="per_origin", demand_scale=2.0) if run.startswith("literal/") else None
+    summary = evaluate(checkpoint_config(ROOT / "results" / run, scenario=scenario, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
     assert summary["trip_delay_s"] == pytest.approx(trip_delay_s, rel=1e-12) and summary["throughput_veh_h"] == throughput
 
 
