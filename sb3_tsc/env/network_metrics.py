@@ -62,7 +62,7 @@ class NetworkMetrics:
             "arrived": float(truth.inserted - truth.running),
             "backlog": float(truth.waiting_to_enter),
             # live estimate, exact for flows; vehicles SUMO read ahead of their departure would count
-            # too, so evaluations replace it with SUMO's own count (metrics.sumo_discarded)
+            # too, so evaluations replace it with SUMO's own count (trips.sumo_discarded)
             "dropped": float(truth.loaded - truth.inserted - truth.waiting_to_enter),
             "teleports": float(truth.teleports),
         }
