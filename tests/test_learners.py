@@ -97,7 +97,9 @@ def same(a: list[th.Tensor], b: list[th.Tensor]) -> bool:
 @settings(max_examples=200, deadline=None)
 @given(
     capacity=st.integers(1, 70),
-    writes=st.lists(st.lists(st.tuples(st.integers(0, 69), st.floats(0.0, 1e3)), min_size=1, max_size=12), min_size=1, max_size=6),
+    # priorities are 0 or at least the buffer's priority_eps (1e-6): a subnormal total times a
+    # quantile rounds back to the total, and no leaf's interval can hold that mass
+    writes=st.lists(st.lists(st.tuples(st.integers(0, 69), st.one_of(st.just(0.0), st.floats(1e-6, 1e3))), min_size=1, max_size=12), min_size=1, max_size=6),
     quantiles=st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=1, max_size=10),
 )
 def test_sum_tree_matches_sums_worked_out_from_its_leaves(capacity, writes, quantiles):
