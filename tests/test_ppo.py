@@ -3,11 +3,10 @@ checkpoints, resume and evaluation, and the configuration (DQN configurations un
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import csv
 import json
 import pickle
+from dataclasses import replace
 
 import numpy as np
 import pytest

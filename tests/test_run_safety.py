@@ -22,7 +22,7 @@ import torch as th
 from fake_env import FakeSignalEnv
 
 from sb3_tsc.errors import CheckpointError, ConfigError, OutputError, ScenarioError
-from sb3_tsc.runner import EnvFactory, TrainConfig, checkpoint_config, evaluate, train
+from sb3_tsc.runner import EnvFactory, ScenarioConfig, TrainConfig, checkpoint_config, evaluate, train
 from sb3_tsc.runner import state_codec
 from sb3_tsc.runner.checkpoint import latest_checkpoint, load_learners, load_runner_state, load_weights
 from sb3_tsc.runner.folders import folder_run, run_folder
@@ -369,8 +369,6 @@ def test_legacy_checkpoints_convert_once(tmp_path, training):
 def test_committed_checkpoints_evaluate_as_before(tmp_path, run, trip_delay_s, throughput):
     """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them (the
     runs' 120 s drop limit; each dropped vehicle charged its wait to the episode's end)."""
-    from sb3_tsc.runner import ScenarioConfig
-
     # the literal run saved no scenario: it was recorded at the grid's earlier default level
     scenario = ScenarioConfig(demand="test", reading="per_origin", demand_scale=2.0) if run.startswith("literal/") else None
     summary = evaluate(checkpoint_config(ROOT / "results" / run, scenario=scenario, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
