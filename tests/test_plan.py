@@ -194,6 +194,30 @@ def test_a_finished_run_under_another_plan_is_refused_and_the_same_plan_skips_it
     )
 
 
+def test_a_controller_run_made_under_other_env_defaults_is_refused(tmp_path):
+    """The plan does not name every env setting (a drop limit, say): a controller run made when
+    the default was another is not today's run, though its run.json's parameters match."""
+    from sb3_tsc.reproduce.executor import execute_run
+
+    out = tmp_path / "results"
+    plan = load_plan(write_plan(tmp_path, small_plan(600.0)))
+    runs = [r for r in plan_runs(["testing"], plan.scale("quick"), plan) if r.kind == "controller"]
+    assert [r.key for r in runs] == ["testing/controllers/max-pressure/seed7001"]
+    execute_run(runs[0], str(out), str(CONFIGS))  # a real 600 s episode, as reproduce runs it
+    assert Schedule(runs, out, echo=False, configs_dir=CONFIGS).status == {runs[0].key: "skipped (finished)"}
+    config_file = out / runs[0].key / "config.json"
+    saved = json.loads(config_file.read_text())
+    assert saved["eval"]["env"]["max_depart_delay_s"] is None  # today's default: no vehicle dropped
+    saved["eval"]["env"]["max_depart_delay_s"] = 120.0  # as made under an earlier default
+    config_file.write_text(json.dumps(saved))
+    with pytest.raises(ConfigError) as err:
+        check_folders(runs, out, CONFIGS)
+    assert str(err.value) == (
+        f"run '{runs[0].key}' in '{out}' was made with env.max_depart_delay_s = 120.0, but today's defaults give None; "
+        "remove the folder to run it again (or choose another --out)"
+    )
+
+
 def test_a_finished_training_is_skipped_whatever_json_holds_its_infinite_settings(tmp_path):
     """thesis.toml does not clip gradients (max_grad_norm = inf): a config.json written by the
     toolkit (null in strict JSON) or before (Infinity) is the same setting, so the run is skipped."""

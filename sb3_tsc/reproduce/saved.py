@@ -63,6 +63,18 @@ def check_settings(root: Path, run: RunSpec, configs_dir: Path | None = None) ->
                 f"{path} was {_shown(old)}, is now {_shown(new)}; restore {source}'s value, or choose another --out "
                 "(or remove the folder: it runs again, and the runs that use it)"
             )
+    if run.kind == "controller" and configs_dir is not None and (folder / "config.json").is_file():
+        # the env settings the plan does not name (a drop limit, detection range, ...) come from
+        # today's defaults: a folder made under other defaults is not today's run
+        saved = _jsonable(json.loads((folder / "config.json").read_text()).get("eval", {}).get("env", {}))
+        expected = _jsonable(run_config(run, Path(root), Path(configs_dir)).to_dict()["env"])
+        change = first_change(saved, expected, "env", saved_only=True)
+        if change is not None:
+            path, old, new = change
+            raise ConfigError(
+                f"run '{run.key}' in '{root}' was made with {path} = {_shown(old)}, but today's defaults give {_shown(new)}; "
+                "remove the folder to run it again (or choose another --out)"
+            )
 
 
 # the settings of a training that the plan gives (the others come from its configuration file)
