@@ -78,6 +78,17 @@ def test_the_benchmark_maps_total_is_a_hundred_episodes_a_map():
     assert resco_total(8, 360.0, 90.0).endswith("10.0 h; SUMO alone on them 2.5 h (target <= 2 h: MISSED; the target is below SUMO alone)")
 
 
+def test_the_thesis_scale_total_is_fifty_episodes_of_20000_s():
+    from sb3_tsc.benchmark.training import thesis_total
+
+    # an episode of 20000 s in 30 s, SUMO alone 18 s: 50 x 30 s = 25 min, 50 x 18 s = 15 min
+    assert thesis_total(30.0, 18.0, 20000.0).endswith("25 min; SUMO alone on it 15 min (target <= 30 min: met)")
+    # a 2000 s episode in 6 s is 60 s per 20000 s: 50 min; SUMO alone 2.4 s, 20 min
+    assert thesis_total(6.0, 2.4, 2000.0).endswith("50 min; SUMO alone on it 20 min (target <= 30 min: MISSED)")
+    # SUMO alone needing 60 s per episode (50 min) puts the target below its floor
+    assert thesis_total(90.0, 60.0, 20000.0).endswith("75 min; SUMO alone on it 50 min (target <= 30 min: MISSED; the target is below SUMO alone)")
+
+
 def test_the_maps_are_timed_with_the_configuration_their_search_chose(tmp_path, monkeypatch):
     import sb3_tsc.benchmark.training as training
 

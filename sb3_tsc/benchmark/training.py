@@ -25,6 +25,8 @@ from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.benchmark.timing import in_child, time_env_steps, time_sumo_steps
 
 TRAINING_LIMIT = 1.4  # a tuned thesis-grid training's wall time over SUMO alone, at most
+THESIS_EPISODES, THESIS_EPISODE_S = 50, 20000.0  # the thesis's training: 50 episodes of 20000 s
+THESIS_LIMIT_MIN = 30.0  # such a training (tuned S2R2L) on the 2 cores, at most
 RESCO_EPISODES = 100  # per map, RESCO's training length
 RESCO_LIMIT_H = 2.0  # reproduce resco's trainings (one configuration, one seed, every map), at most
 SEQUENTIAL = {"pipelined": False, "learner": {"batched_updates": False}}  # how runs trained before
@@ -128,6 +130,7 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
         print(row("  replay + subscription (the floor of this env)", thesis["subscribed_s"], thesis))
         print(row("  SUMO's step inside the one-process run", thesis["sumo_step_s"], thesis))
         print(row("  the env's step inside it (a pipelined run's floor)", thesis["env_step_s"], thesis), flush=True)
+        print(thesis_total(thesis["configured_s"], thesis["replay_s"], thesis["simulated_s"]), flush=True)
         episode_s, replay_s = 0.0, 0.0
         config_name = map_config()
         for name in maps:
@@ -137,6 +140,19 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
             episode_s, replay_s = episode_s + r["configured_s"], replay_s + r["replay_s"]
         if maps:
             print(resco_total(len(maps), episode_s, replay_s), flush=True)
+
+
+def thesis_total(episode_wall_s: float, replay_s: float, simulated_s: float) -> str:
+    """The line for a thesis-scale training (50 episodes of 20000 s) at the measured rate of one
+    episode of ``simulated_s`` (wall ``episode_wall_s``), beside SUMO alone on the same episodes
+    (``replay_s``: its floor)."""
+    scale = THESIS_EPISODES * THESIS_EPISODE_S / simulated_s / 60
+    minutes, floor_min = scale * episode_wall_s, scale * replay_s
+    verdict = "met" if minutes <= THESIS_LIMIT_MIN else ("MISSED; the target is below SUMO alone" if floor_min > THESIS_LIMIT_MIN else "MISSED")
+    return (
+        f"a thesis-scale training ({THESIS_EPISODES} x {THESIS_EPISODE_S:g} s, at this rate): {minutes:.0f} min; "
+        f"SUMO alone on it {floor_min:.0f} min (target <= {THESIS_LIMIT_MIN:g} min: {verdict})"
+    )
 
 
 def resco_total(n_maps: int, episode_s: float, replay_s: float) -> str:
