@@ -104,3 +104,13 @@ def test_the_maps_are_timed_with_the_configuration_their_search_chose(tmp_path, 
     assert training.map_config() == "mine"
     chosen.write_text("{not json")
     assert training.map_config() == "resco-dqn"
+
+
+def test_the_peer_keeps_the_waiting_memory_this_env_keeps():
+    """SUMO pays for the waiting-time memory at every step; the peer runs with this env's (the
+    episode and a second: a whole trip's waiting) so that both simulate the same work."""
+    from sb3_tsc.benchmark.peer import env_waiting_memory_s
+
+    network = {"net": "any.net.xml", "routes": "any.rou.xml", "sumo_args": []}
+    assert env_waiting_memory_s(network, 3600.0, 0) == 3601
+    assert env_waiting_memory_s(network, 1800.0, 5) == 1801

@@ -13,12 +13,14 @@ from sb3_tsc.benchmark.runs import run_env, run_evaluation, run_replay, run_sumo
 from sb3_tsc.benchmark.timing import in_child, peak_rss_mb, time_sumo_steps
 
 # (mode, label, target): None has no target, "env" is held against its replay, "peer" against the
-# env's random actions, a number is the least share of wall time in SUMO's step, in %
+# env's random actions (the peer on this env's SUMO options; "peer-own": on its own, no target), a
+# number is the least share of wall time in SUMO's step, in %
 MODES = [
     ("sumo", "SUMO alone (the net's programs)", None),
     ("max-pressure", "env, Max Pressure", "env"),
     ("random", "env, random actions", "env"),
     ("sumo-rl", "sumo-rl 1.4.5, random actions", "peer"),
+    ("sumo-rl-own", "  the same, its own waiting memory", "peer-own"),
     ("training", "S2R2L training, one at a time", 85.0),
     ("training-batched", "  the same, batched updates", 85.0),
     ("evaluation", "greedy evaluation, all learners", 90.0),
@@ -26,13 +28,14 @@ MODES = [
 REPLAY_LIMIT = 1.25  # env wall time over the replay's, at most
 PYTHON_US_PER_DECISION = 25.0
 PEER_SPEEDUP = 1.2  # the peer's wall time over this env's (random actions), at least
+PEER_DEFAULT_MEMORY_S = 1000  # sumo-rl 1.4.5's default waiting_time_memory
 
 
 def measure_mode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> dict[str, Any]:
     """Child process: one mode on one network; wall time, SUMO step time, peak RSS (and, for the
     env modes, the run's steps and signal states for the replay)."""
-    if mode == "sumo-rl":
-        return run_peer(network, seconds, seed)
+    if mode in ("sumo-rl", "sumo-rl-own"):
+        return run_peer(network, seconds, seed, same_sumo=mode == "sumo-rl")
     if mode in ("training", "training-batched", "evaluation"):
         import torch
 
@@ -85,7 +88,7 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
         for name, network in networks.items():
             folder = Path(work) / "".join(c if c.isalnum() else "-" for c in name)  # one folder per network
             random_wall = floor_wall = None
-            for row, (mode, label, target) in enumerate(m for m in MODES if peer or m[0] != "sumo-rl"):
+            for row, (mode, label, target) in enumerate(m for m in MODES if peer or not m[0].startswith("sumo-rl")):
                 r = in_child(measure_mode, mode, network, seconds, seed, str(folder))
                 share = 100 * r["step_s"] / r["wall_s"]
                 per_decision_us = 1e6 * (r["wall_s"] - r["step_s"]) / (r["control_steps"] * r["agents"])
@@ -114,6 +117,8 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                         most = r["wall_s"] / floor_wall  # the peer's first run over this env's read floor
                         below = " (the target is below that floor)" if most < PEER_SPEEDUP else ""
                         verdicts += [f"read floor: at most {most:.2f}x{below}"]
+                if target == "peer-own" and random_wall is not None:  # one run: how much the option matters
+                    verdicts += [f"this env {r['wall_s'] / random_wall:.2f}x its speed (one run; sumo-rl's default {PEER_DEFAULT_MEMORY_S} s memory, no target)"]
                 if isinstance(target, float):
                     verdicts += [f">= {target:g} % in step {'met' if share >= target else 'MISSED'}"]
                 python = f"{per_decision_us:.0f} us" if mode != "sumo" else "-"

@@ -19,9 +19,23 @@ def peer_package() -> Path:
     return Path(spec.origin).parent
 
 
-def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, float]:
+def env_waiting_memory_s(network: dict[str, Any], seconds: float, seed: int) -> int:
+    """The waiting-time memory SUMO keeps for this env's episode (``--waiting-time-memory``): a
+    vehicle's accumulated waiting over its whole trip, which SUMO's step pays for."""
+    from sb3_tsc.benchmark.settings import env_config
+    from sb3_tsc.env.simulation import episode_options
+
+    args = episode_options(env_config(network, seconds, seed), seed, None, None)
+    return int(args[args.index("--waiting-time-memory") + 1])
+
+
+def run_peer(network: dict[str, Any], seconds: float, seed: int, same_sumo: bool = True) -> dict[str, float]:
     """sumo-rl's ``SumoEnvironment`` (its gym dict interface, libsumo) with random actions under the
-    same timing rules: wall s, SUMO step s, control steps, agents."""
+    same timing rules: wall s, SUMO step s, control steps, agents.
+
+    ``same_sumo``: SUMO's options as this env's, so that both simulate the same work: the
+    only one that differs is the waiting-time memory (sumo-rl's default 1000 s); False keeps the
+    peer's own default."""
     import os
 
     import numpy as np
@@ -43,9 +57,10 @@ def run_peer(network: dict[str, Any], seconds: float, seed: int) -> dict[str, fl
         k = args.index("--begin")
         del args[k : k + 2]
     extra = " ".join(args) or None
+    memory = {"waiting_time_memory": env_waiting_memory_s(network, seconds, seed)} if same_sumo else {}
     env = SumoEnvironment(
         net_file=network["net"], route_file=network["routes"], num_seconds=int(seconds), delta_time=5, yellow_time=3,
-        min_green=10, max_green=60, sumo_seed=seed, sumo_warnings=False, additional_sumo_cmd=extra, begin_time=int(network.get("begin_s", 0)),
+        min_green=10, max_green=60, sumo_seed=seed, sumo_warnings=False, additional_sumo_cmd=extra, begin_time=int(network.get("begin_s", 0)), **memory,
     )  # fmt: skip
     spent = [0.0]
     original = traci.simulationStep
