@@ -142,13 +142,21 @@ def section_training(thesis_seconds: float, thesis_episodes: int, maps: list[str
             print(resco_total(len(maps), episode_s, replay_s), flush=True)
 
 
+def target_verdict(value: float, floor: float, limit: float) -> str:
+    """``met`` if ``value`` is within ``limit``; else ``MISSED``, saying so when SUMO alone
+    (``floor``) is already over it."""
+    if value <= limit:
+        return "met"
+    return "MISSED; the target is below SUMO alone" if floor > limit else "MISSED"
+
+
 def thesis_total(episode_wall_s: float, replay_s: float, simulated_s: float) -> str:
     """The line for a thesis-scale training (50 episodes of 20000 s) at the measured rate of one
     episode of ``simulated_s`` (wall ``episode_wall_s``), beside SUMO alone on the same episodes
     (``replay_s``: its floor)."""
     scale = THESIS_EPISODES * THESIS_EPISODE_S / simulated_s / 60
     minutes, floor_min = scale * episode_wall_s, scale * replay_s
-    verdict = "met" if minutes <= THESIS_LIMIT_MIN else ("MISSED; the target is below SUMO alone" if floor_min > THESIS_LIMIT_MIN else "MISSED")
+    verdict = target_verdict(minutes, floor_min, THESIS_LIMIT_MIN)
     return (
         f"a thesis-scale training ({THESIS_EPISODES} x {THESIS_EPISODE_S:g} s, at this rate): {minutes:.0f} min; "
         f"SUMO alone on it {floor_min:.0f} min (target <= {THESIS_LIMIT_MIN:g} min: {verdict})"
@@ -159,7 +167,7 @@ def resco_total(n_maps: int, episode_s: float, replay_s: float) -> str:
     """The line for ``reproduce resco``'s trainings: 100 episodes per map at the measured rates,
     one training at a time, beside SUMO alone on the same episodes (its floor)."""
     hours, floor_h = RESCO_EPISODES * episode_s / 3600, RESCO_EPISODES * replay_s / 3600
-    verdict = "met" if hours <= RESCO_LIMIT_H else ("MISSED; the target is below SUMO alone" if floor_h > RESCO_LIMIT_H else "MISSED")
+    verdict = target_verdict(hours, floor_h, RESCO_LIMIT_H)
     return (
         f"reproduce resco's trainings ({n_maps} maps x {RESCO_EPISODES} episodes, one at a time, at these rates): {hours:.1f} h; "
         f"SUMO alone on them {floor_h:.1f} h (target <= {RESCO_LIMIT_H:g} h: {verdict})"
