@@ -18,7 +18,9 @@ modes     On four networks whose inputs are made at benchmark time (the thesis g
             with ``--peer sumo-rl``, sumo-rl 1.4.5's ``SumoEnvironment`` (gym dict interface,
               libsumo, SUMO_HOME set for it alone) with random actions under the same rules
               (target: this env at least 1.2x its speed, the median over ``--peer-pairs`` pairs
-              of runs of the same episode, this env's and the peer's in turn),
+              of runs of the same episode, this env's and the peer's in turn; beside it the most
+              any env reading every vehicle could be ahead: the peer's wall time over the replay
+              of the pair's env run that reads the env's subscription, the median over the pairs),
             one episode of S2R2L training with the thesis configuration, its simulation in the
               learners' process so that SUMO's step is timed, learners one after another and
               batched (target >= 85 % in SUMO's step), and greedy evaluation of the learners it

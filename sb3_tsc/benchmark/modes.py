@@ -106,17 +106,23 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     floor_wall = subscribed["wall_s"] if "replay" in r else None  # no env reading every vehicle runs faster
                 if target == "peer" and random_wall is not None:
                     ratios = [r["wall_s"] / random_wall]
+                    # the peer's wall time over this env's read floor: the most any env reading every vehicle could be ahead
+                    floors = [r["wall_s"] / floor_wall] if floor_wall else []
                     for _ in range(pairs - 1):  # the same episodes again, in turn: machine noise, not traffic
                         ours = in_child(measure_mode, "random", network, seconds, seed, str(folder))
+                        if floors:  # this pair's own floor: the replay of its env run, reading the subscription
+                            floor_wall = in_child(replay_in_child, *ours["replay"], True)["wall_s"]
                         theirs = in_child(measure_mode, "sumo-rl", network, seconds, seed, str(folder))
                         ratios.append(theirs["wall_s"] / ours["wall_s"])
+                        if floors:
+                            floors.append(theirs["wall_s"] / floor_wall)
                     speedup = statistics.median(ratios)
                     spread = f", {len(ratios)} pairs {min(ratios):.2f}-{max(ratios):.2f}" if len(ratios) > 1 else ""
                     verdicts += [f"this env {speedup:.2f}x its speed{' (median' + spread + ')' if spread else ''} (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
-                    if floor_wall:
-                        most = r["wall_s"] / floor_wall  # the peer's first run over this env's read floor
+                    if floors:
+                        most = statistics.median(floors)
                         below = " (the target is below that floor)" if most < PEER_SPEEDUP else ""
-                        verdicts += [f"read floor: at most {most:.2f}x{below}"]
+                        verdicts += [f"read floor: at most {most:.2f}x{' (median)' if len(floors) > 1 else ''}{below}"]
                 if target == "peer-own" and random_wall is not None:  # one run: how much the option matters
                     verdicts += [f"this env {r['wall_s'] / random_wall:.2f}x its speed (one run; sumo-rl's default {PEER_DEFAULT_MEMORY_S} s memory, no target)"]
                 if isinstance(target, float):
