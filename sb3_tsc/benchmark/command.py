@@ -6,6 +6,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from sb3_tsc.benchmark.instructions import section_instructions, valgrind
 from sb3_tsc.benchmark.memory import section_memory
 from sb3_tsc.benchmark.modes import section_modes
 from sb3_tsc.benchmark.networks import benchmark_networks
@@ -22,11 +23,14 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark with the options in ``argv`` (the command line's when None); 0 when done."""
     p = make_parser()
     args = p.parse_args(argv)
-    if args.peer == "sumo-rl" and "modes" not in args.skip:
-        try:
-            peer_package()  # checked now: the modes section needs it only after its networks are built
-        except SystemExit as exc:
-            p.error(str(exc))
+    networks_needed = "modes" not in args.skip or args.instructions
+    try:  # checked now: the sections need them only after their networks are built
+        if args.peer == "sumo-rl" and networks_needed:
+            peer_package()
+        if args.instructions:
+            valgrind()
+    except SystemExit as exc:
+        p.error(str(exc))
 
     import platform
 
@@ -34,10 +38,13 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"sb3-tsc benchmark: Python {platform.python_version()}, {libsumo.getVersion()[1]}")
     started = time.perf_counter()
-    if "modes" not in args.skip:
+    if networks_needed:
         with tempfile.TemporaryDirectory() as folder:
             networks = benchmark_networks(Path(folder), args.seconds, args.seed, args.peer == "sumo-rl")
-            section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl", args.peer_pairs)
+            if "modes" not in args.skip:
+                section_modes(networks, args.seconds, args.seed, args.peer == "sumo-rl", args.peer_pairs)
+            if args.instructions:
+                section_instructions(networks, args.seconds, args.seed, args.peer == "sumo-rl")
     if "scaling" not in args.skip and args.scaling:
         section_scaling(args.scaling, args.scaling_seconds, args.seed)
     if "memory" not in args.skip:

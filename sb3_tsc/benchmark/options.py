@@ -96,6 +96,10 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
     p.add_argument(
+        "--instructions", action="store_true",
+        help="also count the modes section's SUMO-alone, random-action and peer runs in instructions (needs valgrind)",
+    )  # fmt: skip
+    p.add_argument(
         "--peer-pairs",
         type=whole_number(1, 20, "1 to 20 pairs"),
         default=3,
