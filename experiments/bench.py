@@ -1,6 +1,6 @@
 """Where the wall time goes, how far the env is from SUMO's own speed, and what parallel processes buy.
 
-    python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--skip SECTION ...]
+    python experiments/bench.py [--seconds 3600] [--peer sumo-rl] [--instructions] [--skip SECTION ...]
 
 One invocation prints eight sections (each measurement in its own fresh process, so its peak
 memory is its own):
@@ -49,6 +49,13 @@ race      The tuned S2R2L training on the thesis grid (and the maps' chosen conf
           ``--race-maps``),
           validating every ``--race-every`` episodes: the training minutes until the first
           validation trip delay at or below Max Pressure's on the same validation episode.
+
+With ``--instructions`` (valgrind on the PATH), a ninth section after the modes section:
+
+instructions  The modes section's SUMO-alone, random-action and (with ``--peer``) peer runs on the same
+          networks, counted in machine instructions under valgrind's cachegrind (each episode's
+          process less the same process over one control step), with this env's lead over the peer
+          held against the same 1.2x: a figure that does not move with a shared machine's speed.
 
 Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
 one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.

@@ -126,3 +126,33 @@ def test_a_missing_peer_is_one_line_before_any_work():
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "--peer sumo-rl needs the peer installed" in lines[0], proc.stderr
     assert proc.stdout == ""
+
+
+def fake_valgrind(folder: Path, refs_by_seconds: dict[str, str], exit_code: int = 0) -> Path:
+    """A ``valgrind`` that prints cachegrind's summary line, its count chosen by the episode length
+    the counted child was given (the child itself is not run)."""
+    script = folder / "valgrind"
+    cases = "\n".join(f'  *", {s}, "*) n="{n}";;' for s, n in refs_by_seconds.items())
+    script.write_text(f'#!/bin/sh\ncase "$*" in\n{cases}\n  *) n="?";;\nesac\necho "==1== I   refs:      $n" >&2\nexit {exit_code}\n')
+    script.chmod(0o755)
+    return folder
+
+
+def test_a_missing_valgrind_is_one_line_before_any_work(tmp_path):
+    env = {"PATH": str(tmp_path), "HOME": str(tmp_path)}  # no valgrind on this PATH
+    proc = subprocess.run([sys.executable, str(BENCH), "--instructions", "--skip", "modes"], capture_output=True, text=True, timeout=120, env=env)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "--instructions needs valgrind on the PATH" in lines[0], proc.stderr
+    assert proc.stdout == ""
+
+
+def test_an_episode_count_is_the_whole_run_less_the_one_step_run(tmp_path, monkeypatch):
+    from sb3_tsc.benchmark import instructions
+
+    monkeypatch.setenv("PATH", f"{fake_valgrind(tmp_path, {'3600.0': '12,345,678,901', '5.0': '2,000,000,000'})}:{Path(sys.executable).parent}")
+    network = {"net": "n.net.xml", "routes": "r.rou.xml", "sumo_args": []}
+    assert instructions.count_process("random", network, 3600.0, 0, str(tmp_path)) == 12_345_678_901
+    assert instructions.count_episode("random", network, 3600.0, 0, str(tmp_path)) == 10_345_678_901
+    monkeypatch.setenv("PATH", f"{fake_valgrind(tmp_path, {'3600.0': '1', '5.0': '1'}, exit_code=1)}:{Path(sys.executable).parent}")
+    with pytest.raises(RuntimeError, match=r"the counted run of random failed \(exit 1\)"):
+        instructions.count_process("random", network, 3600.0, 0, str(tmp_path))

@@ -95,10 +95,7 @@ def make_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=whole_number(0, 2**32 - 1, f"a seed from 0 to {2**32 - 1}"), default=0)
     p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
-    p.add_argument(
-        "--instructions", action="store_true",
-        help="also count the modes section's SUMO-alone, random-action and peer runs in instructions (needs valgrind)",
-    )  # fmt: skip
+    p.add_argument("--instructions", action="store_true", help="also count the modes section's runs in instructions (needs valgrind)")
     p.add_argument(
         "--peer-pairs",
         type=whole_number(1, 20, "1 to 20 pairs"),
