@@ -6,7 +6,6 @@ from __future__ import annotations
 import csv
 import json
 import pickle
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -214,7 +213,7 @@ def test_dqn_configurations_save_as_before():
         assert d == {k: v for k, v in full.items() if k not in ("algorithm", "ppo")} | {"scenario": None}
         assert TrainConfig.from_dict(d) == cfg
     ppo = load_config("experiments/configs/ppo.toml")
-    assert ppo.algorithm == "ppo" and ppo.learners == "independent" and ppo.env == replace(TrainConfig().env, max_depart_delay_s=120.0)  # ppo.toml keeps its drop limit
+    assert ppo.algorithm == "ppo" and ppo.learners == "independent" and ppo.env == TrainConfig().env  # every vehicle kept, as elsewhere
     assert TrainConfig.from_dict(ppo.to_dict()) == ppo and ppo.to_dict()["ppo"] == PPOConfig().to_dict()
 
 

@@ -364,11 +364,11 @@ def test_legacy_checkpoints_convert_once(tmp_path, training):
 
 @pytest.mark.parametrize(
     "run,trip_delay_s,throughput",
-    [("literal/short_training/idql/train", 166.62714412811386, 3996.0), ("sim_to_real/seed0/training/sim", 119.4709964412811, 5216.0)],
+    [("literal/short_training/idql/train", 166.62714412811386, 3996.0), ("sim_to_real/seed0/training/sim", 89.7333411903359, 4512.0)],
 )
 def test_committed_checkpoints_evaluate_as_before(tmp_path, run, trip_delay_s, throughput):
-    """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them (the
-    runs' 120 s drop limit; each dropped vehicle charged its wait to the episode's end)."""
+    """The numbers of a 900 s evaluation of the committed checkpoints as SB3's load gave them (each
+    run's own drop rule: the literal run's 120 s limit, every vehicle kept in the PPO run)."""
     # the literal run saved no scenario: it was recorded at the grid's earlier default level
     scenario = ScenarioConfig(demand="test", reading="per_origin", demand_scale=2.0) if run.startswith("literal/") else None
     summary = evaluate(checkpoint_config(ROOT / "results" / run, scenario=scenario, env={"episode_s": 900.0}), tmp_path / "e", progress=False)
