@@ -110,12 +110,10 @@ def section_modes(networks: dict[str, dict[str, Any]], seconds: float, seed: int
                     floors = [r["wall_s"] / floor_wall] if floor_wall else []
                     for _ in range(pairs - 1):  # the same episodes again, in turn: machine noise, not traffic
                         ours = in_child(measure_mode, "random", network, seconds, seed, str(folder))
-                        if floors:  # this pair's own floor: the replay of its env run, reading the subscription
-                            floor_wall = in_child(replay_in_child, *ours["replay"], True)["wall_s"]
                         theirs = in_child(measure_mode, "sumo-rl", network, seconds, seed, str(folder))
                         ratios.append(theirs["wall_s"] / ours["wall_s"])
-                        if floors:
-                            floors.append(theirs["wall_s"] / floor_wall)
+                        if floors:  # this pair's own floor: the replay of its env run, reading the subscription
+                            floors.append(theirs["wall_s"] / in_child(replay_in_child, *ours["replay"], True)["wall_s"])
                     speedup = statistics.median(ratios)
                     spread = f", {len(ratios)} pairs {min(ratios):.2f}-{max(ratios):.2f}" if len(ratios) > 1 else ""
                     verdicts += [f"this env {speedup:.2f}x its speed{' (median' + spread + ')' if spread else ''} (>= {PEER_SPEEDUP:g}x {'met' if speedup >= PEER_SPEEDUP else 'MISSED'})"]
