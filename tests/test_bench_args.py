@@ -128,11 +128,12 @@ def test_a_missing_peer_is_one_line_before_any_work():
     assert proc.stdout == ""
 
 
-def fake_valgrind(folder: Path, refs_by_seconds: dict[str, str], exit_code: int = 0) -> Path:
+def fake_valgrind(folder: Path, refs_by_seconds: dict[str, str], exit_code: int = 0, refs_by_pattern: dict[str, str] | None = None) -> Path:
     """A ``valgrind`` that prints cachegrind's summary line, its count chosen by the episode length
-    the counted child was given (the child itself is not run)."""
+    the counted child was given, or by a shell pattern of its arguments (the child itself is not run)."""
     script = folder / "valgrind"
-    cases = "\n".join(f'  *", {s}, "*) n="{n}";;' for s, n in refs_by_seconds.items())
+    patterns = {**{f'*", {s}, "*': n for s, n in refs_by_seconds.items()}, **(refs_by_pattern or {})}
+    cases = "\n".join(f'  {pattern}) n="{n}";;' for pattern, n in patterns.items())
     script.write_text(f'#!/bin/sh\ncase "$*" in\n{cases}\n  *) n="?";;\nesac\necho "==1== I   refs:      $n" >&2\nexit {exit_code}\n')
     script.chmod(0o755)
     return folder
@@ -156,3 +157,18 @@ def test_an_episode_count_is_the_whole_run_less_the_one_step_run(tmp_path, monke
     monkeypatch.setenv("PATH", f"{fake_valgrind(tmp_path, {'3600.0': '1', '5.0': '1'}, exit_code=1)}:{Path(sys.executable).parent}")
     with pytest.raises(RuntimeError, match=r"the counted run of random failed \(exit 1\)"):
         instructions.count_process("random", network, 3600.0, 0, str(tmp_path))
+
+
+def test_the_read_floor_count_is_the_whole_replay_less_its_first_step(tmp_path, monkeypatch):
+    import pickle
+
+    from sb3_tsc.benchmark import instructions, timing
+
+    # the env's recorded run: signal changes and steps (its recording is not counted)
+    ops = [("setProgram", "A", "stages"), ("step", 5.0), ("setPhase", "A", 1), ("step", 10.0), ("step", 15.0)]
+    monkeypatch.setattr(timing, "in_child", lambda fn, mode, *args: {"replay": (ops, ["-n", "n.net.xml"])} if mode == "random" else None)
+    counts = {'*"replay.pkl 5"': "9,000,000", '*"replay.pkl 2"': "1,250,000"}  # all five ops, and up to the first step
+    monkeypatch.setenv("PATH", f"{fake_valgrind(tmp_path, {}, refs_by_pattern=counts)}:{Path(sys.executable).parent}")
+    network = {"net": "n.net.xml", "routes": "r.rou.xml", "sumo_args": []}
+    assert instructions.count_read_floor(network, 15.0, 0, str(tmp_path / "floor")) == 7_750_000
+    assert pickle.loads((tmp_path / "floor" / "replay.pkl").read_bytes()) == (ops, ["-n", "n.net.xml"])

@@ -307,9 +307,19 @@ def test_episodes_give_the_recorded_observations_rewards_and_metrics(name, tmp_p
         pytest.skip(f"the episodes were recorded with {recorded_with}")
     scenario, config, controller = scenarios(tmp_path)[name]
     now = record(scenario, config, controller, tmp_path / "run")
+    # without a trip output the env reads the fuel rate at the first step of each simulated minute
+    # (NaN between): where it reads it, it is what the recording holds at every step
+    names = list(now["metric_names"])
+    time_s, fuel = now["metrics"][:, names.index("time_s")], names.index("fuel_ml_s")
+    minute = np.floor(np.concatenate([[config.warmup_s], time_s]) / 60.0)  # the warm-up's last reading read its minute
+    read = minute[1:] != minute[:-1]
+    assert read.sum() == round((config.episode_s - config.warmup_s) / 60.0)
+    assert np.array_equal(~np.isnan(now["metrics"][:, fuel]), read)
+    expected = {key: stored[f"{name}/{key}"].copy() for key in ("obs", "reward", "metrics", "edges", "turns")}
+    expected["metrics"][~read, fuel] = np.nan
     keys = ["obs", "reward", "metrics", "edges"] + (["turns"] if controller == "max-pressure" else [])
     for key in keys:
-        assert same(stored[f"{name}/{key}"], now[key]), key
+        assert same(expected[key], now[key]), key
 
 
 def test_sumo_failing_mid_episode_is_one_line(tmp_path, grid_net):

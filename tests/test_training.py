@@ -104,12 +104,13 @@ PINNED_FINGERPRINTS = Path(__file__).resolve().parent / "data" / "pinned_trainin
 FINGERPRINT_TOLERANCE = 1e-5  # of each tensor's norm
 PINNED_ROWS = [
     {"episode": "0", "sumo_seed": "1639907278", "mean_avg_delay_s": "60.34705992822791", "mean_queue_veh": "248.4",
-     "mean_fuel_ml_s": "630.3185280434723", "throughput_veh_h": "6526.285714285714", "arrived": "1269", "dropped": "1936",
+     "mean_fuel_ml_s": "627.1967453433693", "throughput_veh_h": "6526.285714285714", "arrived": "1269", "dropped": "1936",
      "backlog_end": "1253", "reward_sum": "-15055.716666666665", "epsilon": "0.6696478204705641", "global_step": "80"},
     {"episode": "1", "sumo_seed": "1183472115", "mean_avg_delay_s": "79.57925428252187", "mean_queue_veh": "311.8375",
-     "mean_fuel_ml_s": "679.5441121650986", "throughput_veh_h": "5857.714285714285", "arrived": "1139", "dropped": "2132",
+     "mean_fuel_ml_s": "680.0572199352208", "throughput_veh_h": "5857.714285714285", "arrived": "1139", "dropped": "2132",
      "backlog_end": "1269", "reward_sum": "-23950.749999999996", "epsilon": "0.44842820346097695", "global_step": "160"},
 ]  # fmt: skip
+"""Training episodes read the fuel rate once a simulated minute: their fuel means are over those steps."""
 
 
 def weight_fingerprints(run: Path) -> dict[str, list[float]]:

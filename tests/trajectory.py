@@ -54,13 +54,16 @@ def record(scenario, config, controller_name: str, work_dir: Path) -> dict[str, 
             rows["obs"].append(np.concatenate([obs[a] for a in agents]).astype(np.float64))
             rows["reward"].append([rewards[a] for a in agents])
             # without a trip output the env does not read the entering vehicles' waits (NaN)
-            rows["metrics"].append([env.step_metrics[k] for k in sorted(env.step_metrics) if k != "avg_delay_incl_entering_s"])
+            names = [k for k in sorted(env.step_metrics) if k != "avg_delay_incl_entering_s"]
+            rows["metrics"].append([env.step_metrics[k] for k in names])
             rows["edges"].append([env.edge_queues[e] for e in sorted(env.edge_queues)])
             edges = sorted({e for s in env.lights.values() for e in s.incoming_edges})
             rows["turns"].append([share for e in edges for _m, share in sorted(env.turn_proportions(e).items())])
     finally:
         env.close()
-    return {k: np.array(v, dtype=np.float64) for k, v in rows.items()}
+    arrays = {k: np.array(v, dtype=np.float64) for k, v in rows.items()}
+    arrays["metric_names"] = np.array(names)
+    return arrays
 
 
 def main() -> int:
@@ -70,7 +73,8 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name, (scenario, config, controller) in scenarios(Path(tmp)).items():
             for key, value in record(scenario, config, controller, Path(tmp) / name).items():
-                arrays[f"{name}/{key}"] = value
+                if key != "metric_names":
+                    arrays[f"{name}/{key}"] = value
             print(name, {k: v.shape for k, v in arrays.items() if k.startswith(name)}, flush=True)
     from importlib.metadata import version
 

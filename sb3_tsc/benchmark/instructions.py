@@ -7,26 +7,38 @@ episode, less that of the same process run for one control step (start-up, impor
 loading of the network), so that only the episode's steps are counted, as the wall times are.
 Instructions are not time: memory stalls and cache misses are not counted, so the ratios here
 stand beside the modes section's timed ratios, not in their place.
+
+With the peer, the read floor is counted too: bare SUMO replaying the env's own random run (its
+steps and signal changes) and reading the env's vehicle subscription after every step, the work
+of any env that reads every vehicle that way before its own Python. The peer's count over it is
+the most such an env could be ahead of the peer.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+import pickle
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
+from pathlib import Path
 from typing import Any
 
 from sb3_tsc.benchmark.modes import PEER_SPEEDUP
 
 COUNTED = [("sumo", "SUMO alone"), ("random", "env, random"), ("sumo-rl", "sumo-rl, random")]
 """(modes-section mode, column) of the counted runs."""
+FLOOR = "read-floor"  # the read floor's column (not a modes-section mode: see count_read_floor)
 ONE_STEP_S = 5.0  # the side-by-side rules' control step: the length of the start-up run
 _REFS = re.compile(r"I\s+refs:\s+([\d,]+)")
 _CHILD = "import json, sys; from sb3_tsc.benchmark.modes import measure_mode; measure_mode(*json.loads(sys.argv[1]))"
+_REPLAY_CHILD = (
+    "import pickle, sys; from sb3_tsc.benchmark.runs import run_replay; "
+    "ops, args = pickle.loads(open(sys.argv[1], 'rb').read()); run_replay(ops[: int(sys.argv[2])], args, subscribed=True)"
+)
 
 
 def valgrind() -> str:
@@ -39,13 +51,34 @@ def valgrind() -> str:
 
 def count_process(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
     """Instructions of one fresh process running ``mode`` on ``network`` for ``seconds``."""
-    command = [valgrind(), "--tool=cachegrind", "--cache-sim=no", "--cachegrind-out-file=/dev/null", sys.executable, "-c", _CHILD]
-    done = subprocess.run([*command, json.dumps([mode, network, seconds, seed, work])], capture_output=True, text=True)
+    return _counted(mode, [_CHILD, json.dumps([mode, network, seconds, seed, work])])
+
+
+def _counted(what: str, child: list[str]) -> int:
+    """Instructions of one fresh Python process ``python -c child[0] child[1:]`` under cachegrind."""
+    command = [valgrind(), "--tool=cachegrind", "--cache-sim=no", "--cachegrind-out-file=/dev/null", sys.executable, "-c"]
+    done = subprocess.run([*command, *child], capture_output=True, text=True)
     found = _REFS.findall(done.stderr)
     if done.returncode != 0 or not found:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise RuntimeError(f"the counted run of {mode} failed (exit {done.returncode}): {last}")
+        raise RuntimeError(f"the counted run of {what} failed (exit {done.returncode}): {last}")
     return int(found[-1].replace(",", ""))
+
+
+def count_read_floor(network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
+    """Instructions of the read floor's episode: the env's random run recorded (not counted), then
+    its replay reading the subscription, less the same replay's first control step."""
+    from sb3_tsc.benchmark.modes import measure_mode
+    from sb3_tsc.benchmark.timing import in_child
+
+    ops, command_args = in_child(measure_mode, "random", network, seconds, seed, f"{work}/recorded")["replay"]
+    recording = Path(work) / "replay.pkl"
+    recording.parent.mkdir(parents=True, exist_ok=True)
+    recording.write_bytes(pickle.dumps((ops, command_args)))
+    first_step = next(k for k, op in enumerate(ops) if op[0] == "step") + 1
+    with cf.ThreadPoolExecutor(2) as pool:
+        whole, start = (pool.submit(_counted, "the read floor", [_REPLAY_CHILD, str(recording), str(n)]) for n in (len(ops), first_step))
+        return whole.result() - start.result()
 
 
 def count_episode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
@@ -59,17 +92,23 @@ def count_episode(mode: str, network: dict[str, Any], seconds: float, seed: int,
 def section_instructions(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:
     """Print the instructions section: per network, the counted runs in billions of instructions
     and, with the peer, this env's lead over it (the peer's count over this env's)."""
-    counted = [c for c in COUNTED if peer or c[0] != "sumo-rl"]
+    counted = [c for c in COUNTED if peer or c[0] != "sumo-rl"] + ([(FLOOR, "read floor")] if peer else [])
     print(f"\n== instructions: {seconds:g} s episodes, seed {seed}, the modes section's rules; billions of instructions")
     print("   (valgrind's cachegrind, each run less the same process over one control step); not time: memory stalls are not counted")
+    if peer:
+        print("   read floor: bare SUMO replaying the env's random run and reading its vehicle subscription after every step;")
+        print("   the peer over it is the most any env reading every vehicle that way could be ahead of the peer")
     header = "".join(f"{label:>17}" for _, label in counted)
-    print(f"{'network':<44}{header}{'env / SUMO':>12}  {'this env over the peer' if peer else ''}")
+    print(f"{'network':<44}{header}{'env / SUMO':>12}  {'this env over the peer (the floor)' if peer else ''}")
     with tempfile.TemporaryDirectory() as work:
         for k, (name, network) in enumerate(networks.items()):
-            counts = {mode: count_episode(mode, network, seconds, seed, f"{work}/{k}/{mode}") for mode, _ in counted}
+            counts = {mode: count_episode(mode, network, seconds, seed, f"{work}/{k}/{mode}") for mode, _ in counted if mode != FLOOR}
+            if peer:
+                counts[FLOOR] = count_read_floor(network, seconds, seed, f"{work}/{k}/{FLOOR}")
             cells = "".join(f"{counts[mode] / 1e9:>17.2f}" for mode, _ in counted)
             verdict = ""
             if peer:
-                lead = counts["sumo-rl"] / counts["random"]
-                verdict = f"{lead:.2f}x (>= {PEER_SPEEDUP:g}x {'met' if lead >= PEER_SPEEDUP else 'MISSED'})"
+                lead, most = counts["sumo-rl"] / counts["random"], counts["sumo-rl"] / counts[FLOOR]
+                met = "met" if lead >= PEER_SPEEDUP else ("MISSED, the target is below the floor" if most < PEER_SPEEDUP else "MISSED")
+                verdict = f"{lead:.2f}x ({most:.2f}x) (>= {PEER_SPEEDUP:g}x {met})"
             print(f"{name[:43]:<44}{cells}{counts['random'] / counts['sumo']:>11.2f}x  {verdict}", flush=True)

@@ -69,12 +69,14 @@ def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> 
     taking the subscription's results). With ``subscribed``, the env's one vehicle subscription is
     read after every step as well: the floor of any env that reads every vehicle's state once per
     control step."""
+    from sb3_tsc.env.config import TRAINING_FUEL_INTERVAL_S
     from sb3_tsc.env.measurement import NetworkProbe
     from sb3_tsc.env.simulation import Simulation
 
     sim = Simulation("libsumo")
     api = sim.start(command_args)
     probe = NetworkProbe([], {}, 0.0)
+    probe.fuel_interval_s = TRAINING_FUEL_INTERVAL_S  # the subscription of the env's run, which writes no trip output
     if subscribed:
         probe.attach(api)
     t0 = time.perf_counter()

@@ -78,7 +78,7 @@ def measure_zones(name: str, seconds: float, seed: int) -> dict[str, float]:
     try:
         env.reset(seed=seed)
         api, probe = env.sim.api, env.probe
-        variables = list(probe.VARIABLES)
+        variables = list(probe.variables)
         circles = zone_circles(api, probe)
         for junction, radius in circles.items():
             api.junction.subscribeContext(junction, tc.CMD_GET_VEHICLE_VARIABLE, radius, variables)

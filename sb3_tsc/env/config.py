@@ -14,6 +14,9 @@ from sb3_tsc.errors import ConfigError, check_setting_types, reject_unknown_keys
 
 
 MDP_DEFAULTS = {"observation": "thesis", "reward": "thesis", "actions": "stages"}
+TRAINING_FUEL_INTERVAL_S = 60.0
+"""Episodes without SUMO's trip output (training) read the network's fuel rate once per this many
+simulated seconds (NaN in the steps between), as it is only logged; recorded episodes at every step."""
 
 
 @dataclass(frozen=True)

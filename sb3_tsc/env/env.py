@@ -27,7 +27,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from sb3_tsc.env.actions import action_space, check_actions
-from sb3_tsc.env.config import EnvConfig, check_arguments
+from sb3_tsc.env.config import TRAINING_FUEL_INTERVAL_S, EnvConfig, check_arguments
 from sb3_tsc.env.measurement import NetworkProbe, Snapshot
 from sb3_tsc.env.network_metrics import NetworkMetrics
 from sb3_tsc.env.observations import make_observation
@@ -98,7 +98,7 @@ class TrafficSignalEnv(ParallelEnv):
         # SUMO's own count of vehicles it gave up inserting, per second (read after the episode)
         self.sumo_summary_file = self.work_dir / "summary.xml.gz" if tripinfo else None
         self._index_sensors()
-        self.probe.measure_entering = tripinfo  # recorded episodes report delay with the entering vehicles
+        self.probe.measure_entering, self.probe.fuel_interval_s = tripinfo, (None if tripinfo else TRAINING_FUEL_INTERVAL_S)  # for recorded episodes
         self.observation = make_observation(self.config.observation, self)
         self.reward = make_reward(self.config.reward, self)
         # imperfect detectors (None: the readings are the probe's, exactly)

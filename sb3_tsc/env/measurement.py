@@ -3,8 +3,9 @@
 One context subscription returns every vehicle's lane, position, speed, accumulated waiting
 time and fuel rate; one pass over the vehicles sorts them into the sensed lanes' zones. SUMO
 refreshes subscription results only when a ``simulationStep`` call returns, so their cost is paid
-once per control step, not once per simulated second, and no per-vehicle or per-lane call is
-made.
+once per control step, not once per simulated second, and no per-lane call is made. Where the
+fuel rate is only logged (training episodes), it leaves the subscription and is read once per
+``fuel_interval_s``, one call per vehicle.
 
 A lane is sensed within ``detection_range_m`` of its stop line. Where a lane's zone continues
 upstream across unsignalised junctions (``upstream``), the vehicles on those stretches count as
@@ -41,6 +42,7 @@ class Snapshot:
     lane_ids: list[list[str]]
     accumulated_wait_s: dict[str, float]
     fuel_mg_s: float
+    """The network's fuel rate (NaN: not read at this instant, see ``NetworkProbe.fuel_interval_s``)."""
     loaded: int
     inserted: int
     running: int
@@ -67,8 +69,6 @@ class NetworkProbe:
         start) from which its vehicles count.
     """
 
-    VARIABLES = tuple(_VEHICLE_VARS)
-    """The vehicle variables the subscription returns (SUMO's constants)."""
 
     def __init__(self, lanes: list[str], lane_lengths_m: dict[str, float], detection_range_m: float, upstream: dict[str, list[tuple[str, float]]] | None = None) -> None:
         self.lanes = list(lanes)
@@ -87,9 +87,15 @@ class NetworkProbe:
         self.measure_entering = False
         """Also read the waits of the vehicles waiting to enter: one call per such vehicle, so only
         recorded episodes ask for it (learning never reads it)."""
+        self.fuel_interval_s: float | None = None
+        """None: the fuel rate comes with the subscription at every reading. Else it is read at the
+        first reading of every interval of this many simulated seconds, one call per vehicle, and is
+        NaN in the others: a fifth of the subscription's cost saved where the rate is only logged
+        (learning never reads it). Set before :meth:`attach`."""
         self.api = None
         self._anchor: str | None = None
         self._start_s = 0.0
+        self._fuel_interval_read = -1  # the last interval whose fuel rate was read
 
     @classmethod
     def for_lights(cls, lights: dict, detection_range_m: float) -> "NetworkProbe":
@@ -102,13 +108,19 @@ class NetworkProbe:
         upstream = {lane: segs for s in lights.values() for lane, segs in s.upstream.items()}
         return cls(list(lengths), lengths, detection_range_m, upstream)
 
+    @property
+    def variables(self) -> tuple[int, ...]:
+        """The vehicle variables the subscription returns (SUMO's constants)."""
+        return tuple(_VEHICLE_VARS) if self.fuel_interval_s is None else tuple(v for v in _VEHICLE_VARS if v != _FUEL)
+
     def attach(self, api) -> None:
         """Subscribe on a freshly started simulation."""
         self.api = api
         self._anchor = api.junction.getIDList()[0]
         self._start_s = api.simulation.getTime()
+        self._fuel_interval_read = -1
         # a context subscription with a radius larger than any network returns every vehicle
-        api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, _VEHICLE_VARS)
+        api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, list(self.variables))
 
     def vehicles(self) -> dict[str, dict[int, object]]:
         """The subscription's results: every vehicle's lane, position, speed, waiting and fuel."""
@@ -132,7 +144,8 @@ class NetworkProbe:
         zones_get = self.zones_of_lane.get
         values = vehicles.values()
         acc = dict(zip(vehicles, map(_wait_of, values)))
-        fuel = float(sum(map(_fuel_of, values)))
+        time_s = api.simulation.getTime()
+        fuel = self._fuel_mg_s(vehicles, time_s)
         for v, zones, d in zip(vehicles, map(zones_get, map(_lane_of, values)), values):
             if zones is None:  # most vehicles on a busy network are on no sensed lane
                 continue
@@ -148,7 +161,7 @@ class NetworkProbe:
         if self.measure_entering:  # a waiting vehicle's depart delay is its wait so far
             entering_wait_s = float(sum(map(api.vehicle.getDepartDelay, api.simulation.getPendingVehicles())))
         return Snapshot(
-            time_s=api.simulation.getTime(),
+            time_s=time_s,
             lane_count=np.fromiter(map(len, ids), np.float64, n),
             lane_halting=np.bincount(halted, minlength=n).astype(np.float64),
             lane_ids=ids,
@@ -161,3 +174,13 @@ class NetworkProbe:
             teleports=int(stat("", "stats.teleports.total")),
             entering_wait_s=entering_wait_s,
         )
+
+    def _fuel_mg_s(self, vehicles: dict[str, dict[int, object]], time_s: float) -> float:
+        """The network's fuel rate at ``time_s``: from the subscription, or read once per interval."""
+        if self.fuel_interval_s is None:
+            return float(sum(map(_fuel_of, vehicles.values())))
+        interval = math.floor((time_s - self._start_s) / self.fuel_interval_s + 1e-9)
+        if interval == self._fuel_interval_read:
+            return math.nan
+        self._fuel_interval_read = interval
+        return float(sum(map(self.api.vehicle.getFuelConsumption, vehicles)))
