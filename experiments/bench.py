@@ -56,6 +56,8 @@ instructions  The modes section's SUMO-alone, random-action and (with ``--peer``
           networks, counted in machine instructions under valgrind's cachegrind (each episode's
           process less the same process over one control step), with this env's lead over the peer
           held against the same 1.2x: a figure that does not move with a shared machine's speed.
+          With the peer, also the read floor counted the same way (bare SUMO replaying the env's
+          run and reading its vehicle subscription) and the peer's count over it.
 
 Every episode is timed whole, except SUMO's loading of the network and routes at the start (a
 one-off per episode, not a per-step cost). Quote the ratios of one run: this machine is noisy.
