@@ -76,17 +76,21 @@ def count_read_floor(network: dict[str, Any], seconds: float, seed: int, work: s
     recording.parent.mkdir(parents=True, exist_ok=True)
     recording.write_bytes(pickle.dumps((ops, command_args)))
     first_step = next(k for k, op in enumerate(ops) if op[0] == "step") + 1
-    with cf.ThreadPoolExecutor(2) as pool:
-        whole, start = (pool.submit(_counted, "the read floor", [_REPLAY_CHILD, str(recording), str(n)]) for n in (len(ops), first_step))
-        return whole.result() - start.result()
+    whole, start = ((_counted, "the read floor", [_REPLAY_CHILD, str(recording), str(n)]) for n in (len(ops), first_step))
+    return _whole_less_start(whole, start)
 
 
 def count_episode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
     """Instructions of the episode's steps: the whole episode's process less the one-step one's."""
+    whole = (count_process, mode, network, seconds, seed, f"{work}/whole")
+    return _whole_less_start(whole, (count_process, mode, network, ONE_STEP_S, seed, f"{work}/start"))
+
+
+def _whole_less_start(whole: tuple, start: tuple) -> int:
+    """The count ``whole[0](*whole[1:])`` less ``start[0](*start[1:])``, both counted at once."""
     with cf.ThreadPoolExecutor(2) as pool:  # each count runs in its own process: two at once on 2 cores
-        whole = pool.submit(count_process, mode, network, seconds, seed, f"{work}/whole")
-        start = pool.submit(count_process, mode, network, ONE_STEP_S, seed, f"{work}/start")
-        return whole.result() - start.result()
+        counts = [pool.submit(*call) for call in (whole, start)]
+        return counts[0].result() - counts[1].result()
 
 
 def section_instructions(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:

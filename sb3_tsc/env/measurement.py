@@ -123,7 +123,7 @@ class NetworkProbe:
         api.junction.subscribeContext(self._anchor, tc.CMD_GET_VEHICLE_VARIABLE, 1.0e7, list(self.variables))
 
     def vehicles(self) -> dict[str, dict[int, object]]:
-        """The subscription's results: every vehicle's lane, position, speed, waiting and fuel."""
+        """The subscription's results: every vehicle's lane, position, speed, waiting (and fuel, see ``variables``)."""
         if self.api.simulation.getTime() <= self._start_s:
             # no vehicle is inserted before the first step, and libsumo still holds the results of
             # the previous simulation in this process until then
