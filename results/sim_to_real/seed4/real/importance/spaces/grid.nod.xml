@@ -1,0 +1,34 @@
+<nodes>
+    <node id="In01" x="0.00" y="-150.00" type="priority"/>
+    <node id="Out01" x="750.00" y="-150.00" type="priority"/>
+    <node id="X11" x="150.00" y="-150.00" type="traffic_light"/>
+    <node id="X12" x="300.00" y="-150.00" type="traffic_light"/>
+    <node id="X13" x="450.00" y="-150.00" type="traffic_light"/>
+    <node id="X14" x="600.00" y="-150.00" type="traffic_light"/>
+    <node id="In02" x="0.00" y="-300.00" type="priority"/>
+    <node id="Out02" x="750.00" y="-300.00" type="priority"/>
+    <node id="X21" x="150.00" y="-300.00" type="traffic_light"/>
+    <node id="X22" x="300.00" y="-300.00" type="traffic_light"/>
+    <node id="X23" x="450.00" y="-300.00" type="traffic_light"/>
+    <node id="X24" x="600.00" y="-300.00" type="traffic_light"/>
+    <node id="In03" x="0.00" y="-450.00" type="priority"/>
+    <node id="Out03" x="750.00" y="-450.00" type="priority"/>
+    <node id="X31" x="150.00" y="-450.00" type="traffic_light"/>
+    <node id="X32" x="300.00" y="-450.00" type="traffic_light"/>
+    <node id="X33" x="450.00" y="-450.00" type="traffic_light"/>
+    <node id="X34" x="600.00" y="-450.00" type="traffic_light"/>
+    <node id="In04" x="0.00" y="-600.00" type="priority"/>
+    <node id="Out04" x="750.00" y="-600.00" type="priority"/>
+    <node id="X41" x="150.00" y="-600.00" type="traffic_light"/>
+    <node id="X42" x="300.00" y="-600.00" type="traffic_light"/>
+    <node id="X43" x="450.00" y="-600.00" type="traffic_light"/>
+    <node id="X44" x="600.00" y="-600.00" type="traffic_light"/>
+    <node id="In11" x="150.00" y="0.00" type="priority"/>
+    <node id="Out11" x="150.00" y="-750.00" type="priority"/>
+    <node id="In12" x="300.00" y="0.00" type="priority"/>
+    <node id="Out12" x="300.00" y="-750.00" type="priority"/>
+    <node id="In13" x="450.00" y="0.00" type="priority"/>
+    <node id="Out13" x="450.00" y="-750.00" type="priority"/>
+    <node id="In14" x="600.00" y="0.00" type="priority"/>
+    <node id="Out14" x="600.00" y="-750.00" type="priority"/>
+</nodes>
