@@ -35,8 +35,10 @@ def test_every_seed_trains_twice_and_compares_like_with_like(plan):
     # the controllers' episodes in sim and in real are the learners' real evaluation episode
     e = real_evaluation_seed(1)
     assert runs[f"{base}/real/max-pressure"].params["seed"] == e == runs[f"{base}/sim/max-pressure"].params["seed"] == runs[f"{base}/sim/ppo"].params["seed"]
-    # PPO on the scheme comparison's own test episode (seed 1, the testing length)
-    assert runs[f"{base}/sim/ppo-test"].params["seed"] == 1 and runs[f"{base}/sim/ppo-test"].params["seconds"] == scale.eval_episode_s
+    # PPO on the scheme comparison's own test episode (training seed 1's test seed, the testing length)
+    test_seed = dict(scale.pairs())[1]
+    assert test_seed in scale.test_seeds and test_seed not in scale.seeds
+    assert runs[f"{base}/sim/ppo-test"].params["seed"] == test_seed and runs[f"{base}/sim/ppo-test"].params["seconds"] == scale.eval_episode_s
     assert runs[f"{base}/real/importance"].needs == (f"{base}/training/sim",)
     assert runs[f"{base}/real/randomised"].needs == (f"{base}/training/randomised",)
     assert runs[f"{base}/real/randomised"].params["method"] == "zero-shot"
@@ -47,7 +49,7 @@ def point(delay, trip, throughput, episodes):
 
 
 def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
-    scale = replace(scale_from_plan(plan, "quick"), seeds=(0, 1))  # the report reads the scale's seeds
+    scale = replace(scale_from_plan(plan, "quick"), seeds=(0, 1), test_seeds=(7001, 7002))  # the report reads the scale's seeds
     for seed, shift in ((0, 0.0), (1, 10.0)):
         base = tmp_path / "sim_to_real" / f"seed{seed}"
         curve = [point(100.0 + shift, 200.0, 5000.0, 0), point(90.0 + shift, 190.0, 5100.0, 1)]
@@ -62,9 +64,9 @@ def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
     assert rows[("importance", "1")]["mean_avg_delay_s_ci95"] == pytest.approx(12.7062 * 7.0711 / 1.4142, rel=1e-3)
     assert rows[("max-pressure (real)", "-")]["throughput_veh_h"] == pytest.approx(5050.0) and rows[("max-pressure (real)", "-")]["seeds"] == 2
     plan = replace(plan, sim2real=replace(plan.sim2real, methods=["importance"], controllers=["max-pressure"]))
-    for seed, delay in ((0, 80.0), (1, 90.0)):  # the scheme comparison's Max Pressure on the same test episodes
-        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}").mkdir(parents=True)
-        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{seed}" / "summary.json").write_text(json.dumps(point(delay, 200.0, 5000.0, None)))
+    for seed, test_seed, delay in ((0, 7001, 80.0), (1, 7002, 90.0)):  # the scheme comparison's Max Pressure on the same test episodes
+        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{test_seed}").mkdir(parents=True)
+        (tmp_path / "testing" / "controllers" / "max-pressure" / f"seed{test_seed}" / "summary.json").write_text(json.dumps(point(delay, 200.0, 5000.0, None)))
         (tmp_path / "sim_to_real" / f"seed{seed}" / "sim" / "ppo-test").mkdir(parents=True)
         (tmp_path / "sim_to_real" / f"seed{seed}" / "sim" / "ppo-test" / "summary.json").write_text(json.dumps(point(delay + 4.0, 210.0, 4900.0, None)))
     written = report_sim2real(tmp_path, scale, plan)
@@ -85,7 +87,7 @@ def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
     (configs / "ppo.toml").write_text(text.replace("validation_every = 5", "validation_every = 0"))
     tiny = replace(
         plan,
-        scales={**plan.scales, "tiny": Scale("tiny", 400.0, 1, 400.0, (0,))},
+        scales={**plan.scales, "tiny": Scale("tiny", 400.0, 1, 400.0, (0,), test_seeds=(7001,))},
         sim2real=replace(
             plan.sim2real, train_episodes=1, real_episode_s=400.0, real_episodes=1, sim_episodes=1,
             methods=["importance"], controllers=["max-pressure"], fine_tune={"epochs": 1, "critic_epochs": 2},

@@ -48,14 +48,14 @@ def sim2real_runs(scale: Scale, sec: Sim2RealPlan, demand: dict[str, Any]) -> li
     tuning = {**sec.tuning_budget(), **sec.fine_tune}
     episodes = sec.train_episodes_at(scale)
     runs: list[RunSpec] = []
-    for seed in sec.seeds_of(scale):
+    for seed, test_seed in sec.pairs_of(scale):
         base = f"{ROOT}/seed{seed}"
         e = real_evaluation_seed(seed)
         train = {"config": sec.config, "scheme": sec.scheme, "seed": seed, "episodes": episodes, "episode_s": scale.train_episode_s, **demand}
         sim_ckpt, dr_ckpt = f"{base}/training/sim", f"{base}/training/randomised"
         runs.append(RunSpec(sim_ckpt, "train", train))
         runs.append(RunSpec(dr_ckpt, "train", {**train, "randomise": randomise}))
-        runs.append(RunSpec(f"{base}/sim/ppo-test", "evaluate", {"checkpoint": sim_ckpt, "seconds": scale.eval_episode_s, "seed": seed, **demand}, (sim_ckpt,)))
+        runs.append(RunSpec(f"{base}/sim/ppo-test", "evaluate", {"checkpoint": sim_ckpt, "seconds": scale.eval_episode_s, "seed": test_seed, **demand}, (sim_ckpt,)))
         runs.append(RunSpec(f"{base}/sim/ppo", "evaluate", {"checkpoint": sim_ckpt, "seconds": real_s, "seed": e, **demand}, (sim_ckpt,)))
         for controller in sec.controllers:
             runs.append(RunSpec(f"{base}/sim/{controller}", "controller", {"controller": controller, "seconds": real_s, "seed": e, **demand}))
@@ -127,23 +127,24 @@ def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controlle
 
 SIMULATION_ROWS = {
     "PPO agents (sim/ppo-test)": "{root}/seed{seed}/sim/ppo-test",
-    "Max Pressure": "testing/controllers/max-pressure/seed{seed}",
-    "fixed time": "testing/controllers/fixed-time/seed{seed}",
-    "random": "testing/controllers/random/seed{seed}",
-    "IDQL, tuned": "testing/tuned/idql/seed{seed}",
-    "S2R2L, tuned": "testing/tuned/s2r2l/seed{seed}",
-    "IDQL, thesis config": "testing/thesis/idql/seed{seed}",
-    "S2R2L, thesis config": "testing/thesis/s2r2l/seed{seed}",
+    "Max Pressure": "testing/controllers/max-pressure/seed{test_seed}",
+    "fixed time": "testing/controllers/fixed-time/seed{test_seed}",
+    "random": "testing/controllers/random/seed{test_seed}",
+    "IDQL, tuned": "testing/tuned/idql/seed{test_seed}",
+    "S2R2L, tuned": "testing/tuned/s2r2l/seed{test_seed}",
+    "IDQL, thesis config": "testing/thesis/idql/seed{test_seed}",
+    "S2R2L, thesis config": "testing/thesis/s2r2l/seed{test_seed}",
 }
-"""Rows of the simulation table: the PPO agents beside the scheme comparison's runs of the same
-test episodes (``testing/``, where present)."""
+"""Rows of the simulation table: the PPO agents (by training seed) beside the scheme comparison's
+runs of the same test episodes (``testing/``, by test seed, where present)."""
 
 
-def simulation_rows(root: Path, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
-    """Do the PPO agents learn? Their test episodes beside the DQN schemes' and the controllers'."""
+def simulation_rows(root: Path, pairs: tuple[tuple[int, int], ...]) -> list[dict[str, Any]]:
+    """Do the PPO agents learn? Their test episodes beside the DQN schemes' and the controllers'
+    (``pairs``: training seed, and the test seed its test episode runs on)."""
     rows = []
     for name, pattern in SIMULATION_ROWS.items():
-        summaries = load_summaries(root / pattern.format(root=ROOT, seed=seed) for seed in seeds)
+        summaries = load_summaries(root / pattern.format(root=ROOT, seed=seed, test_seed=test) for seed, test in pairs)
         if not summaries:
             continue
         row: dict[str, Any] = {"controller": name, "seeds": len(summaries)}
@@ -164,7 +165,7 @@ def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     if not rows:
         return []
     out = root / ROOT
-    sim_rows = simulation_rows(root, seeds)
+    sim_rows = simulation_rows(root, sec.pairs_of(scale))
     if sim_rows:
         columns = [("controller", "controller"), ("seeds", "seeds")]
         for key, label in QUANTITIES:
