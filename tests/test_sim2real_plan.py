@@ -76,6 +76,25 @@ def test_the_curves_table_averages_the_seeds_by_hand(tmp_path, plan):
     assert "| importance | 1 |" in (tmp_path / "sim_to_real" / "curves.md").read_text()
 
 
+def test_the_changes_are_paired_by_seed_by_hand(tmp_path):
+    from sb3_tsc.reproduce.sim2real import change_rows, seed_points
+
+    for seed, (zero, tuned) in enumerate(((100.0, 90.0), (110.0, 88.0))):  # -10 % and -20 % after one real episode
+        base = tmp_path / "sim_to_real" / f"seed{seed}" / "real"
+        for method, curve in (("zero-shot", [point(zero, 200.0, 5000.0, 0)]), ("importance", [point(zero, 200.0, 5000.0, 0), point(tuned, 180.0, 5000.0, 1)])):
+            (base / method).mkdir(parents=True)
+            (base / method / "curve.json").write_text(json.dumps({"curve": curve}))
+        (base / "max-pressure").mkdir()
+        (base / "max-pressure" / "summary.json").write_text(json.dumps(point(zero * 1.25, 250.0, 4000.0, None)))
+    rows = {r["compared"]: r for r in change_rows(seed_points(tmp_path, (0, 1), ["zero-shot", "importance"]), ["zero-shot", "importance"], 1)}
+    assert set(rows) == {"importance after 1", "zero-shot after 0"}  # nothing without its baseline
+    # mean -15 %, half-width t(0.975, 1) * sd / sqrt(2) = 12.706 * 7.071 / 1.414 = 63.5
+    assert rows["importance after 1"]["mean_avg_delay_s"] == "-15.0 % [-78.5, +48.5]" and rows["importance after 1"]["seeds"] == 2
+    assert rows["importance after 1"]["trip_delay_s"] == "-10.0 % [-10.0, -10.0]"
+    assert rows["zero-shot after 0"]["against"] == "max-pressure (real)" and rows["zero-shot after 0"]["mean_avg_delay_s"] == "-20.0 % [-20.0, -20.0]"
+    assert rows["zero-shot after 0"]["throughput_veh_h"] == "+25.0 % [+25.0, +25.0]"
+
+
 def test_a_tiny_run_set_trains_fine_tunes_and_reports(tmp_path, plan):
     """Every run type of the experiment, with episodes of 400 s (Max Pressure's 300 s warm-up, then 20 control steps)."""
     from sb3_tsc.reproduce import execute

@@ -154,9 +154,57 @@ def simulation_rows(root: Path, pairs: tuple[tuple[int, int], ...]) -> list[dict
     return rows
 
 
+def seed_points(root: Path, seeds: tuple[int, ...], methods: list[str]) -> dict[str, dict[str, dict[str, Any]]]:
+    """What :func:`change_rows` compares: ``"<method> after <r>"`` (every curve point), and
+    ``"<controller> (<world>)"`` (the controllers and the PPO agents in sim), each seed -> its point."""
+    found: dict[str, dict[str, dict[str, Any]]] = {}
+    for seed in seeds:
+        base = root / ROOT / f"seed{seed}"
+        for method in [*methods, "randomised"]:
+            path = base / "real" / method / "curve.json"
+            for point in json.loads(path.read_text())["curve"] if path.is_file() else []:
+                found.setdefault(f"{method} after {point['real_episodes']}", {})[f"seed{seed}"] = point
+        for world, folder in ((w, f) for w in ("real", "sim") if (base / w).is_dir() for f in sorted((base / w).iterdir())):
+            for summary in load_summaries([folder]):
+                found.setdefault(f"{folder.name} ({world})", {})[f"seed{seed}"] = summary
+    return found
+
+
+def change_rows(points: dict[str, dict[str, dict[str, Any]]], methods: list[str], real_episodes: int) -> list[dict[str, Any]]:
+    """Changes in percent paired by seed, with uncorrected 95 % intervals: every fine-tuning point
+    and the randomised agents against the zero-shot agents, the zero-shot agents, fixed time and
+    random against Max Pressure in "real", and the PPO agents against Max Pressure in simulation.
+
+    Parameters
+    ----------
+    points:
+        :func:`seed_points`.
+    methods:
+        The fine-tuning methods (``zero-shot`` among them).
+    real_episodes:
+        R, the last curve point.
+    """
+    from sb3_tsc.reproduce.paired import paired_changes, t_test, values_of
+
+    pairs = [(f"{m} after {r}", "zero-shot after 0") for m in methods if m != "zero-shot" for r in range(1, real_episodes + 1)]
+    pairs += [("randomised after 0", "zero-shot after 0"), ("zero-shot after 0", "max-pressure (real)"), ("fixed-time (real)", "max-pressure (real)")]
+    pairs += [("random (real)", "max-pressure (real)"), ("ppo (sim)", "max-pressure (sim)")]
+    rows = []
+    for name, baseline in pairs:
+        if name not in points or baseline not in points:
+            continue
+        row: dict[str, Any] = {"compared": name, "against": baseline}
+        for key, _label in QUANTITIES:
+            test = t_test(paired_changes(values_of(points[name], key), values_of(points[baseline], key)).values())
+            row["seeds"] = int(test["n"])
+            row[key] = f"{test['pct']:+.1f} % [{test['low']:+.1f}, {test['high']:+.1f}]"
+        rows.append(row)
+    return rows
+
+
 def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
-    """``sim_to_real/curves.csv``, ``curves.md``, ``curves.png`` and ``ppo_in_simulation.md``
-    from the finished runs."""
+    """``sim_to_real/curves.csv``, ``curves.md``, ``curves.png``, ``changes.md`` and
+    ``ppo_in_simulation.md`` from the finished runs."""
     sec = plan.sim2real
     if sec is None:
         return []
@@ -181,6 +229,12 @@ def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     md.write_text(f"# Policies trained in simulation, in \"real\" ({describe(scale, sec)})\n\n" + markdown_table(rows, columns) + "\n")
     written.append(md)
     written.append(_figure(rows, out / "curves.png"))
+    changes = change_rows(seed_points(root, seeds, list(sec.methods)), list(sec.methods), sec.real_episodes)
+    if changes:
+        columns = [("compared", "compared"), ("against", "against"), ("seeds", "seeds"), *QUANTITIES]
+        title = f"# Changes paired by seed, mean and uncorrected 95 % interval ({describe(scale, sec)})"
+        (out / "changes.md").write_text(f"{title}\n\n" + markdown_table(changes, columns) + "\n")
+        written.append(out / "changes.md")
     return written
 
 
