@@ -109,6 +109,8 @@ def test_the_defaults_and_the_shortest_values_parse(parser):
         (["--seconds", "nan"], "--seconds: nan is not a finite number"),
         (["--train-episodes", "0"], "--train-episodes: 0 is below 2"),
         (["--scaling", "0"], "--scaling: 0 is below 1"),
+        (["--networks", "thesis", "cologne8"], "--networks cologne8: the RESCO maps are run beside the peer"),
+        (["--networks", "manhattan"], "argument --networks: invalid choice: 'manhattan'"),
     ],
 )
 def test_the_script_stops_before_any_work(argv, message):
@@ -172,3 +174,37 @@ def test_the_read_floor_count_is_the_whole_replay_less_its_first_step(tmp_path, 
     network = {"net": "n.net.xml", "routes": "r.rou.xml", "sumo_args": []}
     assert instructions.count_read_floor(network, 15.0, 0, str(tmp_path / "floor")) == 7_750_000
     assert pickle.loads((tmp_path / "floor" / "replay.pkl").read_bytes()) == (ops, ["-n", "n.net.xml"])
+
+
+def test_the_taking_count_is_the_whole_taking_less_none(tmp_path, monkeypatch):
+    from sb3_tsc.benchmark import instructions, timing
+
+    recording = tmp_path / "floor" / "replay.pkl"
+    monkeypatch.setattr(timing, "in_child", lambda fn, *args: 720 if fn is instructions.keep_results else None)
+    counts = {'*"results.pkl 720"': "3,500,000", '*"results.pkl 0"': "1,000,000"}  # every kept step, and none
+    monkeypatch.setenv("PATH", f"{fake_valgrind(tmp_path, {}, refs_by_pattern=counts)}:{Path(sys.executable).parent}")
+    network = {"net": "n.net.xml", "routes": "r.rou.xml", "sumo_args": []}
+    assert instructions.count_taking(recording, network, 3600.0, 0) == 2_500_000
+
+
+def test_taking_keys_every_waiting_by_vehicle_and_looks_every_lane_up():
+    from traci import constants as tc
+
+    from sb3_tsc.benchmark.instructions import take_every_vehicle
+
+    def vehicle(lane: str, wait_s: float) -> dict:
+        return {tc.VAR_LANE_ID: lane, tc.VAR_LANEPOSITION: 3.0, tc.VAR_SPEED: 0.0, tc.VAR_ACCUMULATED_WAITING_TIME: wait_s}
+
+    sensed = {"a_0": ((0, -1.0),), "b_1": ((1, 20.0), (2, 0.0))}
+    waits, zones = take_every_vehicle({"v1": vehicle("a_0", 4.0), "v2": vehicle(":j_0_0", 0.0), "v3": vehicle("b_1", 2.5)}, sensed)
+    assert waits == {"v1": 4.0, "v2": 0.0, "v3": 2.5}
+    assert zones == [((0, -1.0),), None, ((1, 20.0), (2, 0.0))]
+
+
+def test_only_the_chosen_networks_are_built_in_their_order(tmp_path):
+    from sb3_tsc.benchmark.networks import benchmark_networks
+
+    chosen = benchmark_networks(tmp_path, 600.0, 0, peer=False, only=["spider", "thesis", "cologne8"])
+    assert list(chosen) == ["thesis grid 4x4, test demand", "spider 6x3, trips"]  # the RESCO map only beside the peer
+    assert all(Path(n["net"]).is_file() and Path(n["routes"]).is_file() for n in chosen.values())
+    assert not (tmp_path / "two-way").exists() and not (tmp_path / "random").exists()

@@ -11,7 +11,11 @@ stand beside the modes section's timed ratios, not in their place.
 With the peer, the read floor is counted too: bare SUMO replaying the env's own random run (its
 steps and signal changes) and reading the env's vehicle subscription after every step, the work
 of any env that reads every vehicle that way before its own Python. The peer's count over it is
-the most such an env could be ahead of the peer.
+the most such an env could be ahead of the peer. So is the taking: the least Python an env keying
+each vehicle's accumulated waiting by its id and sorting the vehicles by lane does with those
+results (one dict of the waits, one lookup of each vehicle's lane), counted over the recorded
+results of the same replay; the peer's count over the floor and the taking together is the most a
+Python env computing the thesis's per-vehicle reward could be ahead.
 """
 
 from __future__ import annotations
@@ -24,14 +28,18 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
+
+from traci import constants as tc
 
 from sb3_tsc.benchmark.modes import PEER_SPEEDUP
 
 COUNTED = [("sumo", "SUMO alone"), ("random", "env, random"), ("sumo-rl", "sumo-rl, random")]
 """(modes-section mode, column) of the counted runs."""
 FLOOR = "read-floor"  # the read floor's column (not a modes-section mode: see count_read_floor)
+TAKING = "taking"  # the taking's column (see count_taking)
 ONE_STEP_S = 5.0  # the side-by-side rules' control step: the length of the start-up run
 _REFS = re.compile(r"I\s+refs:\s+([\d,]+)")
 _CHILD = "import json, sys; from sb3_tsc.benchmark.modes import measure_mode; measure_mode(*json.loads(sys.argv[1]))"
@@ -39,6 +47,8 @@ _REPLAY_CHILD = (
     "import pickle, sys; from sb3_tsc.benchmark.runs import run_replay; "
     "ops, args = pickle.loads(open(sys.argv[1], 'rb').read()); run_replay(ops[: int(sys.argv[2])], args, subscribed=True)"
 )
+_TAKING_CHILD = "import sys; from sb3_tsc.benchmark.instructions import take_recorded; take_recorded(sys.argv[1], int(sys.argv[2]))"
+_lane_of, _wait_of = itemgetter(tc.VAR_LANE_ID), itemgetter(tc.VAR_ACCUMULATED_WAITING_TIME)
 
 
 def valgrind() -> str:
@@ -80,6 +90,51 @@ def count_read_floor(network: dict[str, Any], seconds: float, seed: int, work: s
     return _whole_less_start(whole, start)
 
 
+def count_taking(recording: Path, network: dict[str, Any], seconds: float, seed: int) -> int:
+    """Instructions of taking every step's subscription results (:func:`take_every_vehicle`): the
+    results of the read floor's replay of ``recording`` kept (not counted), then taken in a fresh
+    process, less the same process taking none."""
+    from sb3_tsc.benchmark.timing import in_child
+
+    results = recording.with_name("results.pkl")
+    steps = in_child(keep_results, str(recording), network, seconds, seed, str(results))
+    whole, start = ((_counted, "the taking", [_TAKING_CHILD, str(results), str(n)]) for n in (steps, 0))
+    return _whole_less_start(whole, start)
+
+
+def keep_results(recording: str, network: dict[str, Any], seconds: float, seed: int, results: str) -> int:
+    """Child process: replay ``recording`` reading the subscription; write each step's results and
+    the env's sensed lanes to ``results``; return the steps."""
+    from sb3_tsc.benchmark.runs import run_replay
+    from sb3_tsc.benchmark.settings import env_config
+    from sb3_tsc.env.measurement import NetworkProbe
+    from sb3_tsc.env.topology import read_traffic_lights
+
+    ops, command_args = pickle.loads(Path(recording).read_bytes())
+    kept: list = []
+    run_replay(ops, command_args, subscribed=True, kept=kept)
+    config = env_config(network, seconds, seed)
+    lights = read_traffic_lights(network["net"], config.program_id, config.detection_range_m)
+    sensed = NetworkProbe.for_lights(lights, config.detection_range_m).zones_of_lane
+    Path(results).write_bytes(pickle.dumps((kept, sensed)))
+    return len(kept)
+
+
+def take_every_vehicle(vehicles: dict[str, dict[int, Any]], sensed: dict[str, Any]) -> tuple[dict[str, float], list]:
+    """The least a Python env keying each vehicle's accumulated waiting by its id and sorting the
+    vehicles by lane does with one step's subscription results ``vehicles``: one dict of the
+    waits, one lookup of each vehicle's lane in ``sensed`` (lane -> its zones)."""
+    values = vehicles.values()
+    return dict(zip(vehicles, map(_wait_of, values))), list(map(sensed.get, map(_lane_of, values)))
+
+
+def take_recorded(results: str, steps: int) -> None:
+    """Counted child: take the first ``steps`` of the kept results (:func:`keep_results`)."""
+    kept, sensed = pickle.loads(Path(results).read_bytes())
+    for vehicles in kept[:steps]:
+        take_every_vehicle(vehicles, sensed)
+
+
 def count_episode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
     """Instructions of the episode's steps: the whole episode's process less the one-step one's."""
     whole = (count_process, mode, network, seconds, seed, f"{work}/whole")
@@ -96,23 +151,27 @@ def _whole_less_start(whole: tuple, start: tuple) -> int:
 def section_instructions(networks: dict[str, dict[str, Any]], seconds: float, seed: int, peer: bool) -> None:
     """Print the instructions section: per network, the counted runs in billions of instructions
     and, with the peer, this env's lead over it (the peer's count over this env's)."""
-    counted = [c for c in COUNTED if peer or c[0] != "sumo-rl"] + ([(FLOOR, "read floor")] if peer else [])
+    counted = [c for c in COUNTED if peer or c[0] != "sumo-rl"] + ([(FLOOR, "read floor"), (TAKING, "taking")] if peer else [])
     print(f"\n== instructions: {seconds:g} s episodes, seed {seed}, the modes section's rules; billions of instructions")
     print("   (valgrind's cachegrind, each run less the same process over one control step); not time: memory stalls are not counted")
     if peer:
         print("   read floor: bare SUMO replaying the env's random run and reading its vehicle subscription after every step;")
-        print("   the peer over it is the most any env reading every vehicle that way could be ahead of the peer")
+        print("   the peer over it is the most any env reading every vehicle that way could be ahead of the peer;")
+        print("   taking: the least Python keying every vehicle's waiting by its id and looking its lane up, over those results;")
+        print("   the peer over floor and taking is the most a Python env computing a per-vehicle waiting reward could be ahead")
     header = "".join(f"{label:>17}" for _, label in counted)
-    print(f"{'network':<44}{header}{'env / SUMO':>12}  {'this env over the peer (the floor)' if peer else ''}")
+    print(f"{'network':<44}{header}{'env / SUMO':>12}  {'the peer over this env (over the floor; over floor and taking)' if peer else ''}")
     with tempfile.TemporaryDirectory() as work:
         for k, (name, network) in enumerate(networks.items()):
-            counts = {mode: count_episode(mode, network, seconds, seed, f"{work}/{k}/{mode}") for mode, _ in counted if mode != FLOOR}
+            counts = {mode: count_episode(mode, network, seconds, seed, f"{work}/{k}/{mode}") for mode, _ in counted if mode not in (FLOOR, TAKING)}
             if peer:
                 counts[FLOOR] = count_read_floor(network, seconds, seed, f"{work}/{k}/{FLOOR}")
+                counts[TAKING] = count_taking(Path(f"{work}/{k}/{FLOOR}/replay.pkl"), network, seconds, seed)
             cells = "".join(f"{counts[mode] / 1e9:>17.2f}" for mode, _ in counted)
             verdict = ""
             if peer:
                 lead, most = counts["sumo-rl"] / counts["random"], counts["sumo-rl"] / counts[FLOOR]
-                met = "met" if lead >= PEER_SPEEDUP else ("MISSED, the target is below the floor" if most < PEER_SPEEDUP else "MISSED")
-                verdict = f"{lead:.2f}x ({most:.2f}x) (>= {PEER_SPEEDUP:g}x {met})"
+                most_taking = counts["sumo-rl"] / (counts[FLOOR] + counts[TAKING])
+                met = "met" if lead >= PEER_SPEEDUP else ("MISSED, the target is below the floor" if most_taking < PEER_SPEEDUP else "MISSED")
+                verdict = f"{lead:.2f}x ({most:.2f}x; {most_taking:.2f}x) (>= {PEER_SPEEDUP:g}x {met})"
             print(f"{name[:43]:<44}{cells}{counts['random'] / counts['sumo']:>11.2f}x  {verdict}", flush=True)

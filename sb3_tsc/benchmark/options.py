@@ -8,6 +8,7 @@ import functools
 import math
 from typing import Callable
 
+from sb3_tsc.benchmark.networks import NETWORK_KEYS, PEER_MAPS
 from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS
 
@@ -88,20 +89,33 @@ def grid_side(text: str) -> int:
     return whole_number(1, MAX_GRID_SIDE, f"a grid side from 1 to {MAX_GRID_SIDE}")(text)
 
 
-def make_parser() -> argparse.ArgumentParser:
-    """The benchmark's options; every number is checked here, before any measurement runs."""
-    p = OneLineParser(prog="bench.py", description=DESCRIPTION)
-    p.add_argument("--seconds", type=episode_seconds(3600), default=3600.0, help="episode length of the modes section (default 3600)")
-    p.add_argument("--seed", type=whole_number(0, 2**32 - 1, f"a seed from 0 to {2**32 - 1}"), default=0)
-    p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
+def add_modes_options(p: argparse.ArgumentParser) -> None:
+    """The modes and instructions sections' options: the peer, the counting and the networks."""
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
     p.add_argument("--instructions", action="store_true", help="also count the modes section's runs in instructions (needs valgrind)")
+    p.add_argument(
+        "--networks",
+        nargs="+",
+        choices=list(NETWORK_KEYS),
+        default=list(NETWORK_KEYS),
+        metavar="NET",
+        help=f"networks of the modes and instructions sections (default all: {' '.join(NETWORK_KEYS)}; the RESCO maps with --peer only)",
+    )
     p.add_argument(
         "--peer-pairs",
         type=whole_number(1, 20, "1 to 20 pairs"),
         default=3,
         help="with --peer: pairs of runs (this env's, the peer's, in turn) whose median ratio is quoted (default 3)",
     )
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The benchmark's options; every number is checked here, before any measurement runs."""
+    p = OneLineParser(prog="bench.py", description=DESCRIPTION)
+    p.add_argument("--seconds", type=episode_seconds(3600), default=3600.0, help="episode length of the modes section (default 3600)")
+    p.add_argument("--seed", type=whole_number(0, 2**32 - 1, f"a seed from 0 to {2**32 - 1}"), default=0)
+    p.add_argument("--skip", nargs="*", default=[], choices=SECTIONS, help="sections to leave out")
+    add_modes_options(p)
     p.add_argument("--scaling", type=grid_side, nargs="*", default=[2, 4, 8, 12], metavar="N", help="grid sizes (default 2 4 8 12)")
     p.add_argument(
         "--scaling-seconds", type=episode_seconds(1500), default=1500.0, help="episode length of the scaling runs (default 1500)"

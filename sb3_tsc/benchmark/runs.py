@@ -64,11 +64,11 @@ def run_env(mode: str, network: dict[str, Any], seconds: float, seed: int, work_
     return wall, steps
 
 
-def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> tuple[float, float]:
+def run_replay(ops: list, command_args: list[str], subscribed: bool = False, kept: list | None = None) -> tuple[float, float]:
     """Bare SUMO (no outputs) replaying an env run's steps and signal changes: (wall s, s spent
     taking the subscription's results). With ``subscribed``, the env's one vehicle subscription is
     read after every step as well: the floor of any env that reads every vehicle's state once per
-    control step."""
+    control step; ``kept`` (a list) then gets each step's results."""
     from sb3_tsc.env.config import TRAINING_FUEL_INTERVAL_S
     from sb3_tsc.env.measurement import NetworkProbe
     from sb3_tsc.env.simulation import Simulation
@@ -88,8 +88,10 @@ def run_replay(ops: list, command_args: list[str], subscribed: bool = False) -> 
             step(*op[1:])
             if subscribed:
                 t_read = time.perf_counter()
-                probe.vehicles()
+                vehicles = probe.vehicles()
                 read_s += time.perf_counter() - t_read
+                if kept is not None:
+                    kept.append(vehicles)
         else:
             calls[op[0]](*op[1:])
     wall = time.perf_counter() - t0
