@@ -93,14 +93,8 @@ def add_modes_options(p: argparse.ArgumentParser) -> None:
     """The modes and instructions sections' options: the peer, the counting and the networks."""
     p.add_argument("--peer", choices=["sumo-rl"], help="also run the peer env side by side (pip install -e '.[peer]')")
     p.add_argument("--instructions", action="store_true", help="also count the modes section's runs in instructions (needs valgrind)")
-    p.add_argument(
-        "--networks",
-        nargs="+",
-        choices=list(NETWORK_KEYS),
-        default=list(NETWORK_KEYS),
-        metavar="NET",
-        help=f"networks of the modes and instructions sections (default all: {' '.join(NETWORK_KEYS)}; the RESCO maps with --peer only)",
-    )
+    chosen = f"networks of the modes and instructions sections (default all: {' '.join(NETWORK_KEYS)}; the RESCO maps with --peer only)"
+    p.add_argument("--networks", nargs="+", choices=list(NETWORK_KEYS), default=list(NETWORK_KEYS), metavar="NET", help=chosen)
     p.add_argument(
         "--peer-pairs",
         type=whole_number(1, 20, "1 to 20 pairs"),
