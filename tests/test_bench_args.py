@@ -208,3 +208,13 @@ def test_only_the_chosen_networks_are_built_in_their_order(tmp_path):
     assert list(chosen) == ["thesis grid 4x4, test demand", "spider 6x3, trips"]  # the RESCO map only beside the peer
     assert all(Path(n["net"]).is_file() and Path(n["routes"]).is_file() for n in chosen.values())
     assert not (tmp_path / "two-way").exists() and not (tmp_path / "random").exists()
+
+
+def test_the_benchmark_imports_no_traci_before_the_peer_sets_libsumo():
+    # sumo-rl runs on libsumo only when traci is first imported after LIBSUMO_AS_TRACI is set;
+    # a traci imported with the benchmark would leave the peer on TraCI's sockets
+    code = "import sys, pkgutil, importlib, sb3_tsc.benchmark as b\n"
+    code += "[importlib.import_module(f'sb3_tsc.benchmark.{m.name}') for m in pkgutil.iter_modules(b.__path__)]\n"
+    code += "print(sorted(m for m in sys.modules if m.split('.')[0] in ('traci', 'libsumo', 'sumo_rl')))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stderr

@@ -32,8 +32,6 @@ from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
-from traci import constants as tc
-
 from sb3_tsc.benchmark.modes import PEER_SPEEDUP
 
 COUNTED = [("sumo", "SUMO alone"), ("random", "env, random"), ("sumo-rl", "sumo-rl, random")]
@@ -48,7 +46,6 @@ _REPLAY_CHILD = (
     "ops, args = pickle.loads(open(sys.argv[1], 'rb').read()); run_replay(ops[: int(sys.argv[2])], args, subscribed=True)"
 )
 _TAKING_CHILD = "import sys; from sb3_tsc.benchmark.instructions import take_recorded; take_recorded(sys.argv[1], int(sys.argv[2]))"
-_lane_of, _wait_of = itemgetter(tc.VAR_LANE_ID), itemgetter(tc.VAR_ACCUMULATED_WAITING_TIME)
 
 
 def valgrind() -> str:
@@ -124,8 +121,12 @@ def take_every_vehicle(vehicles: dict[str, dict[int, Any]], sensed: dict[str, An
     """The least a Python env keying each vehicle's accumulated waiting by its id and sorting the
     vehicles by lane does with one step's subscription results ``vehicles``: one dict of the
     waits, one lookup of each vehicle's lane in ``sensed`` (lane -> its zones)."""
+    # not imported with the module: a peer's process imports traci only once it is told to be libsumo
+    from traci import constants as tc
+
     values = vehicles.values()
-    return dict(zip(vehicles, map(_wait_of, values))), list(map(sensed.get, map(_lane_of, values)))
+    waits = dict(zip(vehicles, map(itemgetter(tc.VAR_ACCUMULATED_WAITING_TIME), values)))
+    return waits, list(map(sensed.get, map(itemgetter(tc.VAR_LANE_ID), values)))
 
 
 def take_recorded(results: str, steps: int) -> None:

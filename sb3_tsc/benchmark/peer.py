@@ -51,6 +51,8 @@ def run_peer(network: dict[str, Any], seconds: float, seed: int, same_sumo: bool
     with contextlib.redirect_stdout(io.StringIO()):  # traci announces the switch to libsumo
         import traci
         from sumo_rl import SumoEnvironment
+    if not traci.isLibsumo():  # traci was imported before: the peer would pay TraCI's sockets
+        raise RuntimeError("the peer's process imported traci before LIBSUMO_AS_TRACI was set; import traci lazily in the benchmark")
 
     args = list(network["sumo_args"])
     if "--begin" in args:  # sumo-rl passes begin_time itself
