@@ -187,7 +187,7 @@ def test_the_taking_count_is_the_whole_taking_less_none(tmp_path, monkeypatch):
     assert instructions.count_taking(recording, network, 3600.0, 0) == 2_500_000
 
 
-def test_taking_keys_every_waiting_by_vehicle_and_looks_every_lane_up():
+def test_taking_keys_every_waiting_by_vehicle_and_keeps_the_sensed_ones_entry():
     from traci import constants as tc
 
     from sb3_tsc.benchmark.instructions import take_every_vehicle
@@ -196,9 +196,11 @@ def test_taking_keys_every_waiting_by_vehicle_and_looks_every_lane_up():
         return {tc.VAR_LANE_ID: lane, tc.VAR_LANEPOSITION: 3.0, tc.VAR_SPEED: 0.0, tc.VAR_ACCUMULATED_WAITING_TIME: wait_s}
 
     sensed = {"a_0": ((0, -1.0),), "b_1": ((1, 20.0), (2, 0.0))}
-    waits, zones = take_every_vehicle({"v1": vehicle("a_0", 4.0), "v2": vehicle(":j_0_0", 0.0), "v3": vehicle("b_1", 2.5)}, sensed)
+    step = {"v1": vehicle("a_0", 4.0), "v2": vehicle(":j_0_0", 0.0), "v3": vehicle("b_1", 2.5)}
+    waits, zones, entered = take_every_vehicle(step, sensed, {"v1": 1.0, "v2": 0.0, "v9": 7.0})
     assert waits == {"v1": 4.0, "v2": 0.0, "v3": 2.5}
     assert zones == [((0, -1.0),), None, ((1, 20.0), (2, 0.0))]
+    assert entered == {"v1": 1.0, "v3": 2.5}  # v1 kept its entry, v3 enters now, v2 is on no sensed lane, v9 left
 
 
 def test_only_the_chosen_networks_are_built_in_their_order(tmp_path):

@@ -11,11 +11,11 @@ stand beside the modes section's timed ratios, not in their place.
 With the peer, the read floor is counted too: bare SUMO replaying the env's own random run (its
 steps and signal changes) and reading the env's vehicle subscription after every step, the work
 of any env that reads every vehicle that way before its own Python. The peer's count over it is
-the most such an env could be ahead of the peer. So is the taking: the least Python an env keying
-each vehicle's accumulated waiting by its id and sorting the vehicles by lane does with those
-results (one dict of the waits, one lookup of each vehicle's lane), counted over the recorded
-results of the same replay; the peer's count over the floor and the taking together is the most a
-Python env computing the thesis's per-vehicle reward could be ahead.
+the most such an env could be ahead of the peer. So is the taking: the least Python the thesis's
+per-vehicle reward needs with those results (a dict of every vehicle's accumulated waiting, a
+lookup of every vehicle's lane, and for the vehicles on sensed lanes their waiting on entering
+looked up and kept), counted over the recorded results of the same replay; the peer's count over
+the floor and the taking together is the most a Python env computing that reward could be ahead.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from itertools import compress
 from operator import itemgetter
 from pathlib import Path
 from typing import Any
@@ -101,7 +102,7 @@ def count_taking(recording: Path, network: dict[str, Any], seconds: float, seed:
 
 def keep_results(recording: str, network: dict[str, Any], seconds: float, seed: int, results: str) -> int:
     """Child process: replay ``recording`` reading the subscription; write each step's results and
-    the env's sensed lanes to ``results``; return the steps."""
+    the lanes of the env's agents' zones to ``results``; return the steps."""
     from sb3_tsc.benchmark.runs import run_replay
     from sb3_tsc.benchmark.settings import env_config
     from sb3_tsc.env.measurement import NetworkProbe
@@ -112,28 +113,36 @@ def keep_results(recording: str, network: dict[str, Any], seconds: float, seed: 
     run_replay(ops, command_args, subscribed=True, kept=kept)
     config = env_config(network, seconds, seed)
     lights = read_traffic_lights(network["net"], config.program_id, config.detection_range_m)
-    sensed = NetworkProbe.for_lights(lights, config.detection_range_m).zones_of_lane
+    probe = NetworkProbe.for_lights(lights, config.detection_range_m)
+    incoming = {probe.index[lane] for spec in lights.values() for lane in spec.incoming_lanes}
+    # the lanes of the agents' zones (the reward's): incoming lanes and the stretches upstream of them
+    sensed = {lane: zones for lane, zones in probe.zones_of_lane.items() if any(k in incoming for k, _start in zones)}
     Path(results).write_bytes(pickle.dumps((kept, sensed)))
     return len(kept)
 
 
-def take_every_vehicle(vehicles: dict[str, dict[int, Any]], sensed: dict[str, Any]) -> tuple[dict[str, float], list]:
-    """The least a Python env keying each vehicle's accumulated waiting by its id and sorting the
-    vehicles by lane does with one step's subscription results ``vehicles``: one dict of the
-    waits, one lookup of each vehicle's lane in ``sensed`` (lane -> its zones)."""
+def take_every_vehicle(vehicles: dict[str, dict[int, Any]], sensed: dict[str, Any], entered: dict[str, float]) -> tuple[dict[str, float], list, dict[str, float]]:
+    """The least Python the thesis's per-vehicle reward needs with one step's subscription results
+    ``vehicles``: each vehicle's accumulated waiting keyed by its id, its lane looked up in
+    ``sensed`` (lane -> its zones), and for each vehicle on a sensed lane its waiting on entering
+    looked up in the previous step's ``entered`` and kept for the next step (its waiting now if
+    it was not there): (waits, zones, the next step's ``entered``)."""
     # not imported with the module: a peer's process imports traci only once it is told to be libsumo
     from traci import constants as tc
 
     values = vehicles.values()
     waits = dict(zip(vehicles, map(itemgetter(tc.VAR_ACCUMULATED_WAITING_TIME), values)))
-    return waits, list(map(sensed.get, map(itemgetter(tc.VAR_LANE_ID), values)))
+    zones = list(map(sensed.get, map(itemgetter(tc.VAR_LANE_ID), values)))
+    inside = list(compress(vehicles, zones))
+    return waits, zones, dict(zip(inside, map(entered.get, inside, compress(waits.values(), zones))))
 
 
 def take_recorded(results: str, steps: int) -> None:
     """Counted child: take the first ``steps`` of the kept results (:func:`keep_results`)."""
     kept, sensed = pickle.loads(Path(results).read_bytes())
+    entered: dict[str, float] = {}
     for vehicles in kept[:steps]:
-        take_every_vehicle(vehicles, sensed)
+        _waits, _zones, entered = take_every_vehicle(vehicles, sensed, entered)
 
 
 def count_episode(mode: str, network: dict[str, Any], seconds: float, seed: int, work: str) -> int:
@@ -158,8 +167,9 @@ def section_instructions(networks: dict[str, dict[str, Any]], seconds: float, se
     if peer:
         print("   read floor: bare SUMO replaying the env's random run and reading its vehicle subscription after every step;")
         print("   the peer over it is the most any env reading every vehicle that way could be ahead of the peer;")
-        print("   taking: the least Python keying every vehicle's waiting by its id and looking its lane up, over those results;")
-        print("   the peer over floor and taking is the most a Python env computing a per-vehicle waiting reward could be ahead")
+        print("   taking: the least Python the per-vehicle waiting reward needs with those results (every vehicle's waiting by id,")
+        print("   its lane looked up, the sensed ones' waiting on entering looked up and kept); the peer over floor and taking is")
+        print("   the most a Python env computing that reward could be ahead")
     header = "".join(f"{label:>17}" for _, label in counted)
     print(f"{'network':<44}{header}{'env / SUMO':>12}  {'the peer over this env (over the floor; over floor and taking)' if peer else ''}")
     with tempfile.TemporaryDirectory() as work:
