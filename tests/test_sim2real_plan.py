@@ -86,7 +86,7 @@ def test_the_changes_are_paired_by_seed_by_hand(tmp_path):
             (base / method / "curve.json").write_text(json.dumps({"curve": curve}))
         (base / "max-pressure").mkdir()
         (base / "max-pressure" / "summary.json").write_text(json.dumps(point(zero * 1.25, 250.0, 4000.0, None)))
-    rows = {r["compared"]: r for r in change_rows(seed_points(tmp_path, (0, 1), ["zero-shot", "importance"]), ["zero-shot", "importance"], 1)}
+    rows = {r["compared"]: r for r in change_rows(seed_points(tmp_path, (0, 1), ["zero-shot", "importance"], ["max-pressure"]), ["zero-shot", "importance"], 1)}
     assert set(rows) == {"importance after 1", "zero-shot after 0"}  # nothing without its baseline
     # mean -15 %, half-width t(0.975, 1) * sd / sqrt(2) = 12.706 * 7.071 / 1.414 = 63.5
     assert rows["importance after 1"]["mean_avg_delay_s"] == "-15.0 % [-78.5, +48.5]" and rows["importance after 1"]["seeds"] == 2

@@ -100,26 +100,35 @@ def execute_fine_tune(run: RunSpec, root: Path, scenario_of: Any) -> None:
 QUANTITIES = (("mean_avg_delay_s", "delay (s)"), ("trip_delay_s", "trip delay (s)"), ("throughput_veh_h", "throughput (veh/h)"))
 
 
-def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controllers: list[str]) -> list[dict[str, Any]]:
-    """Rows of the curves table: every method after 0..R real episodes, the controllers in "real"
-    and in simulation; mean and 95 % interval over the seeds of each quantity."""
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+Points = dict[tuple[str, str], dict[str, dict[str, Any]]]
+"""(row name, real episodes used or ``"-"``) -> seed folder name -> that run's point or summary."""
+
+
+def seed_points(root: Path, seeds: tuple[int, ...], methods: list[str], controllers: list[str]) -> Points:
+    """Every seed's runs by row: each method after 0..R real episodes (its curve), the controllers
+    in "real" and in simulation, and the PPO agents in simulation."""
+    found: Points = {}
     for seed in seeds:
         base = root / ROOT / f"seed{seed}"
         for method in [*methods, "randomised"]:
             path = base / "real" / method / "curve.json"
-            if path.is_file():
-                for point in json.loads(path.read_text())["curve"]:
-                    groups.setdefault((method, str(point["real_episodes"])), []).append(point)
+            for point in json.loads(path.read_text())["curve"] if path.is_file() else []:
+                found.setdefault((method, str(point["real_episodes"])), {})[f"seed{seed}"] = point
         for world in ("real", "sim"):
             for controller in [*controllers, *(["ppo"] if world == "sim" else [])]:
-                for s in load_summaries([base / world / controller]):
-                    groups.setdefault((f"{controller} ({world})", "-"), []).append(s)
+                for summary in load_summaries([base / world / controller]):
+                    found.setdefault((f"{controller} ({world})", "-"), {})[f"seed{seed}"] = summary
+    return found
+
+
+def curve_rows(root: Path, seeds: tuple[int, ...], methods: list[str], controllers: list[str]) -> list[dict[str, Any]]:
+    """Rows of the curves table: every method after 0..R real episodes, the controllers in "real"
+    and in simulation; mean and 95 % interval over the seeds of each quantity."""
     rows = []
-    for (name, episodes), summaries in groups.items():
-        row: dict[str, Any] = {"controller": name, "real_episodes": episodes, "seeds": len(summaries)}
+    for (name, episodes), by_seed in seed_points(root, seeds, methods, controllers).items():
+        row: dict[str, Any] = {"controller": name, "real_episodes": episodes, "seeds": len(by_seed)}
         for key, _label in QUANTITIES:
-            mean, half, _n = ci95(s[key] for s in summaries)
+            mean, half, _n = ci95(s[key] for s in by_seed.values())
             row[key], row[f"{key}_ci95"] = mean, half
         rows.append(row)
     return rows
@@ -154,23 +163,7 @@ def simulation_rows(root: Path, pairs: tuple[tuple[int, int], ...]) -> list[dict
     return rows
 
 
-def seed_points(root: Path, seeds: tuple[int, ...], methods: list[str]) -> dict[str, dict[str, dict[str, Any]]]:
-    """What :func:`change_rows` compares: ``"<method> after <r>"`` (every curve point), and
-    ``"<controller> (<world>)"`` (the controllers and the PPO agents in sim), each seed -> its point."""
-    found: dict[str, dict[str, dict[str, Any]]] = {}
-    for seed in seeds:
-        base = root / ROOT / f"seed{seed}"
-        for method in [*methods, "randomised"]:
-            path = base / "real" / method / "curve.json"
-            for point in json.loads(path.read_text())["curve"] if path.is_file() else []:
-                found.setdefault(f"{method} after {point['real_episodes']}", {})[f"seed{seed}"] = point
-        for world, folder in ((w, f) for w in ("real", "sim") if (base / w).is_dir() for f in sorted((base / w).iterdir())):
-            for summary in load_summaries([folder]):
-                found.setdefault(f"{folder.name} ({world})", {})[f"seed{seed}"] = summary
-    return found
-
-
-def change_rows(points: dict[str, dict[str, dict[str, Any]]], methods: list[str], real_episodes: int) -> list[dict[str, Any]]:
+def change_rows(points: Points, methods: list[str], real_episodes: int) -> list[dict[str, Any]]:
     """Changes in percent paired by seed, with uncorrected 95 % intervals: every fine-tuning point
     and the randomised agents against the zero-shot agents, the zero-shot agents, fixed time and
     random against Max Pressure in "real", and the PPO agents against Max Pressure in simulation.
@@ -186,20 +179,27 @@ def change_rows(points: dict[str, dict[str, dict[str, Any]]], methods: list[str]
     """
     from sb3_tsc.reproduce.paired import paired_changes, t_test, values_of
 
-    pairs = [(f"{m} after {r}", "zero-shot after 0") for m in methods if m != "zero-shot" for r in range(1, real_episodes + 1)]
-    pairs += [("randomised after 0", "zero-shot after 0"), ("zero-shot after 0", "max-pressure (real)"), ("fixed-time (real)", "max-pressure (real)")]
-    pairs += [("random (real)", "max-pressure (real)"), ("ppo (sim)", "max-pressure (sim)")]
+    zero_shot = ("zero-shot", "0")
+    pairs = [((m, str(r)), zero_shot) for m in methods if m != "zero-shot" for r in range(1, real_episodes + 1)]
+    pairs += [(("randomised", "0"), zero_shot), (zero_shot, ("max-pressure (real)", "-")), (("fixed-time (real)", "-"), ("max-pressure (real)", "-"))]
+    pairs += [(("random (real)", "-"), ("max-pressure (real)", "-")), (("ppo (sim)", "-"), ("max-pressure (sim)", "-"))]
     rows = []
     for name, baseline in pairs:
         if name not in points or baseline not in points:
             continue
-        row: dict[str, Any] = {"compared": name, "against": baseline}
+        row: dict[str, Any] = {"compared": _row_label(name), "against": _row_label(baseline)}
         for key, _label in QUANTITIES:
             test = t_test(paired_changes(values_of(points[name], key), values_of(points[baseline], key)).values())
             row["seeds"] = int(test["n"])
             row[key] = f"{test['pct']:+.1f} % [{test['low']:+.1f}, {test['high']:+.1f}]"
         rows.append(row)
     return rows
+
+
+def _row_label(row: tuple[str, str]) -> str:
+    """``importance after 1`` for a curve point, the name alone for a controller's row."""
+    name, episodes = row
+    return name if episodes == "-" else f"{name} after {episodes}"
 
 
 def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
@@ -229,7 +229,7 @@ def report_sim2real(root: Path, scale: Scale, plan: Plan) -> list[Path]:
     md.write_text(f"# Policies trained in simulation, in \"real\" ({describe(scale, sec)})\n\n" + markdown_table(rows, columns) + "\n")
     written.append(md)
     written.append(_figure(rows, out / "curves.png"))
-    changes = change_rows(seed_points(root, seeds, list(sec.methods)), list(sec.methods), sec.real_episodes)
+    changes = change_rows(seed_points(root, seeds, list(sec.methods), list(sec.controllers)), list(sec.methods), sec.real_episodes)
     if changes:
         columns = [("compared", "compared"), ("against", "against"), ("seeds", "seeds"), *QUANTITIES]
         title = f"# Changes paired by seed, mean and uncorrected 95 % interval ({describe(scale, sec)})"
