@@ -9,7 +9,7 @@ from pathlib import Path
 from sb3_tsc.benchmark.instructions import section_instructions, valgrind
 from sb3_tsc.benchmark.memory import section_memory
 from sb3_tsc.benchmark.modes import section_modes
-from sb3_tsc.benchmark.networks import NETWORK_KEYS, PEER_MAPS, benchmark_networks
+from sb3_tsc.benchmark.networks import NETWORK_KEYS, PEER_MAP_KEYS, benchmark_networks
 from sb3_tsc.benchmark.options import make_parser
 from sb3_tsc.benchmark.parallel import section_cluster, section_parallel
 from sb3_tsc.benchmark.peer import peer_package
@@ -23,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark with the options in ``argv`` (the command line's when None); 0 when done."""
     p = make_parser()
     args = p.parse_args(argv)
-    peer_maps = [name for name, _, _ in PEER_MAPS if name in args.networks]
+    peer_maps = [name for name in PEER_MAP_KEYS if name in args.networks]
     if peer_maps and args.peer is None and args.networks != list(NETWORK_KEYS):
         p.error(f"--networks {' '.join(peer_maps)}: the RESCO maps are run beside the peer; add --peer sumo-rl or leave them out")
     networks_needed = "modes" not in args.skip or args.instructions

@@ -11,7 +11,8 @@ TURN_LANE_GRID = ["--grid", "--grid.number", "4", "--grid.length", "200", "--def
 PEER_MAPS = [("grid4x4", "grid4x4_1.rou.xml", 0.0), ("arterial4x4", "arterial4x4_1.rou.xml", 0.0), ("cologne8", "cologne8.rou.xml", 25200.0)]
 """(map, route file, begin s) of the peer's RESCO maps run side by side: about 1500, 2500 and 2000 vehicles an hour."""
 RANDOM_NET = ["--rand", "--rand.iterations", "80", "--rand.min-distance", "150", "--default.lanenumber", "2", "--tls.guess", "true", "--seed", "3"]
-NETWORK_KEYS = ("thesis", "two-way", "random", "spider", *(name for name, _, _ in PEER_MAPS))
+PEER_MAP_KEYS = tuple(name for name, _, _ in PEER_MAPS)
+NETWORK_KEYS = ("thesis", "two-way", "random", "spider", *PEER_MAP_KEYS)
 """The modes section's networks by short name, in their order (the RESCO maps run with the peer only)."""
 
 
@@ -23,7 +24,7 @@ def benchmark_networks(folder: Path, seconds: float, seed: int, peer: bool, only
     from sb3_tsc.scenario.generated import generate_network, random_trips
     from sb3_tsc.scenario.spider import SpiderSpec, build_spider
 
-    wanted = [k for k in NETWORK_KEYS if (only is None or k in only) and (peer or k not in {name for name, _, _ in PEER_MAPS})]
+    wanted = [k for k in NETWORK_KEYS if (only is None or k in only) and (peer or k not in PEER_MAP_KEYS)]
     networks: dict[str, dict[str, Any]] = {}
     if "thesis" in wanted:
         grid = ScenarioConfig(demand="test").build().materialise(folder / "grid", seconds)

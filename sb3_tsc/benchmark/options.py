@@ -8,7 +8,7 @@ import functools
 import math
 from typing import Callable
 
-from sb3_tsc.benchmark.networks import NETWORK_KEYS, PEER_MAPS
+from sb3_tsc.benchmark.networks import NETWORK_KEYS
 from sb3_tsc.benchmark.settings import CONFIGS
 from sb3_tsc.scenario.benchmark_maps import RESCO_MAPS
 
